@@ -1,0 +1,261 @@
+//! The streaming state a sampling loop feeds: it learns each technique's
+//! moments and decides how the next samples are split.
+
+use crate::accumulator::{RunningMoments, TechniqueAccumulator};
+use crate::budget::{cost_budget, sample_budget};
+use crate::config::Config;
+use crate::error::Error;
+use crate::estimators::{mixture_ratio, Batch, Estimate};
+use crate::mixture::Mixture;
+use crate::moments::TechniqueMoments;
+use crate::rules::allocate;
+use crate::sample::check;
+use crate::selection::{select, select_rng};
+
+/// What [`SampleAllocator::update`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Update {
+    /// `α` was recomputed by the rule (it may come out unchanged).
+    Updated,
+    /// Adaptation is frozen ([`SampleAllocator::freeze`]); `α` kept.
+    Frozen,
+    /// Some technique has fewer samples than the warm-up; `α` kept.
+    WarmingUp,
+    /// Every rule weight was zero (for example `f ≡ 0` so far); `α` kept.
+    NoInformation,
+}
+
+/// The adaptive allocator: fixed-size state, no allocation, no panic.
+///
+/// It holds the configuration, one [`TechniqueAccumulator`] per technique, the
+/// current [`Mixture`] `α` (equal at first) and the running one-sample
+/// estimate. `α` changes only in [`SampleAllocator::update`], and only as a
+/// pure function of the accumulated moments: the same samples in the same
+/// order give the same bits.
+///
+/// ```
+/// use misalloc::{Config, Rule, SampleAllocator, Update};
+/// // Two techniques on [0, 1]: p_1(x) = 1 and p_2(x) = 2x; integrand f(x) = x.
+/// let mut mis = SampleAllocator::<2>::new(Config::new(Rule::MEq).warmup(2))?;
+/// for k in 0..64 {
+///     let u = (k as f64 + 0.5) / 64.0;
+///     let i = mis.select(u);
+///     let x = if i == 0 { u } else { u.sqrt() }; // inverse CDFs
+///     mis.record(i, x, &[1.0, 2.0 * x])?;
+/// }
+/// assert_eq!(mis.update(), Update::Updated);
+/// let est = mis.estimate().unwrap();
+/// assert!((est.value - 0.5).abs() < 4.0 * est.standard_error);
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleAllocator<const N: usize> {
+    config: Config<N>,
+    techniques: [TechniqueAccumulator; N],
+    mixture: Mixture<N>,
+    one_sample: RunningMoments,
+    frozen: bool,
+}
+
+impl<const N: usize> SampleAllocator<N> {
+    /// A fresh state with equal `α`; fails if the configuration is invalid.
+    pub fn new(config: Config<N>) -> Result<Self, Error> {
+        config.validate()?;
+        Ok(SampleAllocator {
+            config,
+            techniques: [TechniqueAccumulator::new(); N],
+            mixture: Mixture::equal(),
+            one_sample: RunningMoments::new(),
+            frozen: false,
+        })
+    }
+
+    /// The configuration.
+    pub const fn config(&self) -> &Config<N> {
+        &self.config
+    }
+
+    /// The current mixture `α`.
+    pub const fn mixture(&self) -> &Mixture<N> {
+        &self.mixture
+    }
+
+    /// The current `α` as an array.
+    pub const fn alpha(&self) -> &[f64; N] {
+        self.mixture.as_array()
+    }
+
+    /// The accumulator of one technique, `None` out of range.
+    pub fn technique(&self, technique: usize) -> Option<&TechniqueAccumulator> {
+        self.techniques.get(technique)
+    }
+
+    /// The estimated moments of one technique, `None` out of range or below two samples.
+    pub fn moments(&self, technique: usize) -> Option<TechniqueMoments> {
+        self.techniques.get(technique)?.moments()
+    }
+
+    /// The number of samples each technique has learned from.
+    pub fn samples(&self) -> [u64; N] {
+        self.techniques.map(|t| t.count())
+    }
+
+    /// One-sample model: records a sample that technique `technique` drew from
+    /// the current mixture, with `f(x)` and every technique's pdf at `x`, and
+    /// returns its balance-heuristic contribution `f(x) / q_α(x)` (paper eq. 27),
+    /// which is also added to [`SampleAllocator::estimate`].
+    ///
+    /// Errors, with nothing changed: [`Error::TechniqueOutOfRange`],
+    /// [`Error::NonFiniteValue`], [`Error::NonFinitePdf`], [`Error::NegativePdf`],
+    /// [`Error::AllPdfsZero`], [`Error::ZeroPdf`] (own pdf zero),
+    /// [`Error::ZeroMixtureDensity`] and [`Error::Overflow`] (a ratio whose
+    /// square, or a running sum of squares, would overflow; this is where
+    /// subnormal pdfs end). Negative `f` is valid. Time linear in `N`.
+    pub fn record(&mut self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<f64, Error> {
+        let techniques = self.learned(technique, f, pdfs)?;
+        let contribution = mixture_ratio(&self.mixture, f, pdfs)?;
+        let one_sample = self.one_sample.pushed(contribution)?;
+        self.techniques = techniques;
+        self.one_sample = one_sample;
+        Ok(contribution)
+    }
+
+    /// Learns from a sample without adding it to the one-sample estimate: for
+    /// samples evaluated by another estimator (a multi-sample batch, say). Same
+    /// errors as [`SampleAllocator::record`] except [`Error::ZeroMixtureDensity`].
+    pub fn learn(&mut self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<(), Error> {
+        self.techniques = self.learned(technique, f, pdfs)?;
+        Ok(())
+    }
+
+    /// Multi-sample model: learns from a sample and records it in `batch`, both
+    /// or neither (errors of [`Batch::record`]).
+    pub fn record_batch(
+        &mut self,
+        batch: &mut Batch<N>,
+        technique: usize,
+        f: f64,
+        pdfs: &[f64; N],
+    ) -> Result<(), Error> {
+        let techniques = self.learned(technique, f, pdfs)?;
+        let next = batch.with_sample(technique, f, pdfs)?;
+        self.techniques = techniques;
+        *batch = next;
+        Ok(())
+    }
+
+    fn learned(&self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<[TechniqueAccumulator; N], Error> {
+        let sample = check(technique, f, pdfs)?;
+        let mut techniques = self.techniques;
+        if let Some(t) = techniques.get_mut(sample.technique) {
+            *t = t.pushed(sample.f_over_sum, sample.f_over_own)?;
+        }
+        Ok(techniques)
+    }
+
+    /// Recomputes `α` from the moments learned so far, unless frozen, warming up
+    /// or without information (see [`Update`]); then `α` is kept. Time bounded
+    /// by `N` (and [`crate::MEQ_EFFICIENT_ITERATIONS`]).
+    pub fn update(&mut self) -> Update {
+        if self.frozen {
+            return Update::Frozen;
+        }
+        let warm = self.config.get_warmup();
+        let mut moments = [TechniqueMoments::default(); N];
+        for (m, t) in moments.iter_mut().zip(&self.techniques) {
+            match t.moments() {
+                Some(found) if t.count() >= warm => *m = found,
+                _ => return Update::WarmingUp,
+            }
+        }
+        match allocate(
+            self.config.get_rule(),
+            &moments,
+            self.config.get_costs(),
+            self.config.get_floor(),
+        ) {
+            Ok(mixture) => {
+                self.mixture = mixture;
+                Update::Updated
+            }
+            // The configuration was validated and accumulated moments are finite
+            // and non-negative, so no other error can occur.
+            Err(_) => Update::NoInformation,
+        }
+    }
+
+    /// Stops adaptation: [`SampleAllocator::update`] keeps `α` until
+    /// [`SampleAllocator::unfreeze`]. Learning and estimating go on.
+    pub fn freeze(&mut self) {
+        self.frozen = true;
+    }
+
+    /// Resumes adaptation.
+    pub fn unfreeze(&mut self) {
+        self.frozen = false;
+    }
+
+    /// Whether adaptation is frozen.
+    pub const fn is_frozen(&self) -> bool {
+        self.frozen
+    }
+
+    /// One-sample model: the technique for a uniform `u ∈ [0, 1)` ([`select`]).
+    pub fn select(&self, u: f64) -> usize {
+        select(&self.mixture, u)
+    }
+
+    /// One-sample model: the technique for the next number of `rng` ([`select_rng`]).
+    pub fn select_rng<R: rand_core::Rng + ?Sized>(&self, rng: &mut R) -> usize {
+        select_rng(&self.mixture, rng)
+    }
+
+    /// Multi-sample model: counts for a sample budget from the current `α`
+    /// ([`sample_budget`]).
+    pub fn sample_budget(&self, budget: u32, min_per_technique: u32) -> [u32; N] {
+        sample_budget(&self.mixture, budget, min_per_technique)
+    }
+
+    /// Multi-sample model: counts for a cost budget from the current `α` and the
+    /// configured costs ([`cost_budget`]).
+    pub fn cost_budget(&self, budget: f64) -> Result<[u32; N], Error> {
+        cost_budget(&self.mixture, self.config.get_costs(), budget)
+    }
+
+    /// A batch planned for a sample budget: `Batch::new(self.sample_budget(..))`.
+    pub fn plan_batch(&self, budget: u32, min_per_technique: u32) -> Batch<N> {
+        Batch::new(self.sample_budget(budget, min_per_technique))
+    }
+
+    /// The running one-sample estimate over every sample passed to
+    /// [`SampleAllocator::record`], `None` before the first. Each contribution
+    /// is unbiased given the `α` it was drawn with, so the mean is unbiased
+    /// under adaptation too; the standard error `s/√n` pools all contributions.
+    pub fn estimate(&self) -> Option<Estimate> {
+        let n = self.one_sample.count();
+        if n == 0 {
+            return None;
+        }
+        Some(Estimate {
+            value: self.one_sample.mean(),
+            standard_error: self.one_sample.standard_error().unwrap_or(f64::INFINITY),
+            samples: n,
+        })
+    }
+
+    /// Combines the samples another state learned and estimated (another
+    /// thread's, say) into this one, as if they had been recorded here after
+    /// this state's own. `α`, the configuration and the frozen flag stay this
+    /// state's; call [`SampleAllocator::update`] afterwards. [`Error::Overflow`]
+    /// leaves this state unchanged.
+    pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
+        let mut techniques = self.techniques;
+        for (t, o) in techniques.iter_mut().zip(&other.techniques) {
+            *t = t.merged(o)?;
+        }
+        let one_sample = self.one_sample.merged(&other.one_sample)?;
+        self.techniques = techniques;
+        self.one_sample = one_sample;
+        Ok(())
+    }
+}

@@ -1,0 +1,226 @@
+//! Fixed budgets for the multi-sample model: integer counts from a mixture (SPEC §5).
+
+use crate::error::Error;
+use crate::mixture::Mixture;
+use crate::rules::check_costs;
+
+/// Integer counts for a sample budget `B`: `Σ N_i = B` exactly.
+///
+/// Largest-remainder apportionment of the quotas `α_i B` (ties to the lower
+/// index), so `|N_i − α_i B| < 1` for every technique when `min_per_technique`
+/// is 0. When `B ≥ N · min_per_technique`, every technique gets at least the
+/// minimum: techniques whose quota is below it are raised to it and the others
+/// share what is left in proportion to their `α` (so the quota bound then holds
+/// against those renormalised quotas). When every quota is at least the
+/// minimum, the counts are those of `min_per_technique = 0`. When the budget
+/// cannot give every technique the minimum, the minimum is ignored.
+///
+/// Time is at most quadratic in `N`; no allocation, no panic.
+///
+/// ```
+/// use misalloc::{sample_budget, Mixture};
+/// let m = Mixture::from_weights([0.5, 0.3, 0.2])?;
+/// assert_eq!(sample_budget(&m, 10, 0), [5, 3, 2]);
+/// assert_eq!(sample_budget(&m, 7, 0), [4, 2, 1]);
+/// assert_eq!(sample_budget(&m, 7, 2), [3, 2, 2]);
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+pub fn sample_budget<const N: usize>(mixture: &Mixture<N>, budget: u32, min_per_technique: u32) -> [u32; N] {
+    let alpha = mixture.as_array();
+    let minimum = min_per_technique as u64;
+    let fits_minimum = minimum.saturating_mul(N as u64) <= u64::from(budget);
+    if minimum == 0 || !fits_minimum {
+        return largest_remainder(alpha, &[true; N], u64::from(budget));
+    }
+    // Raise the techniques whose quota falls below the minimum, one round at a
+    // time: renormalising the rest can push another one below it. At most N rounds.
+    let mut free = [true; N];
+    for _ in 0..N {
+        let free_mass = alpha
+            .iter()
+            .zip(&free)
+            .fold(0.0, |s, (a, &f)| if f { s + a } else { s });
+        let raised = free.iter().filter(|f| !**f).count() as u64;
+        let left = u64::from(budget).saturating_sub(raised.saturating_mul(minimum));
+        let mut changed = false;
+        for (f, a) in free.iter_mut().zip(alpha) {
+            if *f && (free_mass <= 0.0 || a / free_mass * (left as f64) < minimum as f64) {
+                *f = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let raised = free.iter().filter(|f| !**f).count() as u64;
+    let left = u64::from(budget).saturating_sub(raised.saturating_mul(minimum));
+    let mut counts = largest_remainder(alpha, &free, left);
+    for (n, f) in counts.iter_mut().zip(&free) {
+        if !*f {
+            *n = min_per_technique;
+        }
+    }
+    counts
+}
+
+/// Largest-remainder apportionment of `total` among the techniques marked
+/// `active`, in proportion to their `α` renormalised over the active ones.
+fn largest_remainder<const N: usize>(alpha: &[f64; N], active: &[bool; N], total: u64) -> [u32; N] {
+    let mass = alpha
+        .iter()
+        .zip(active)
+        .fold(0.0, |s, (a, &on)| if on { s + a } else { s });
+    let mut counts = [0u32; N];
+    let mut remainders = [-1.0_f64; N];
+    if mass <= 0.0 {
+        // Nothing is active (every active weight is zero): give all to the heaviest technique.
+        give_rest(&mut counts, alpha, total);
+        return counts;
+    }
+    let mut assigned = 0u64;
+    for ((n, r), (a, &on)) in counts
+        .iter_mut()
+        .zip(remainders.iter_mut())
+        .zip(alpha.iter().zip(active))
+    {
+        if on {
+            let quota = a / mass * total as f64;
+            let whole = libm::floor(quota);
+            // `whole ≤ quota ≤ total ≤ u32::MAX`, so the cast is exact.
+            *n = whole as u32;
+            *r = quota - whole;
+            assigned = assigned.saturating_add(u64::from(*n));
+        }
+    }
+    let mut deficit = total.saturating_sub(assigned);
+    while deficit > 0 {
+        let mut best: Option<usize> = None;
+        let mut best_remainder = 0.0;
+        for (i, &r) in remainders.iter().enumerate() {
+            if r >= 0.0 && (best.is_none() || r > best_remainder) {
+                best = Some(i);
+                best_remainder = r;
+            }
+        }
+        let Some(i) = best else { break };
+        if let (Some(n), Some(r)) = (counts.get_mut(i), remainders.get_mut(i)) {
+            *n = n.saturating_add(1);
+            *r = -1.0;
+        }
+        deficit = deficit.saturating_sub(1);
+    }
+    // Only reachable if the quotas summed to less than `total - N`, which a
+    // valid mixture cannot do; keeps the sum exact regardless.
+    give_rest(&mut counts, alpha, deficit);
+    counts
+}
+
+/// Adds `rest` to the count of the technique with the largest `α`.
+fn give_rest<const N: usize>(counts: &mut [u32; N], alpha: &[f64; N], rest: u64) {
+    if rest == 0 {
+        return;
+    }
+    let heaviest = alpha.iter().enumerate().fold(0, |best, (i, &a)| {
+        if a > alpha.get(best).copied().unwrap_or(0.0) {
+            i
+        } else {
+            best
+        }
+    });
+    if let Some(n) = counts.get_mut(heaviest) {
+        *n = n.saturating_add(u32::try_from(rest).unwrap_or(u32::MAX));
+    }
+}
+
+/// Integer counts for a cost budget `C`: `Σ N_i c_i ≤ C` (summed in index
+/// order, as written), with `N_i` proportional to `α`.
+///
+/// The number of mixture samples the budget buys is `T = C / Σ α_i c_i`; the
+/// counts are `⌊α_i T⌋`, then single samples are added by largest remainder
+/// while they still fit. So `N_i ≤ α_i T` up to rounding and
+/// `N_i > α_i T − 1` whenever the leftover budget could pay for it.
+///
+/// [`Error::InvalidBudget`] for a NaN, infinite or negative budget,
+/// [`Error::InvalidCost`] for a cost that is not finite and positive,
+/// [`Error::BudgetTooLarge`] when a count would not fit a `u32`.
+///
+/// ```
+/// use misalloc::{cost_budget, Mixture};
+/// let m = Mixture::from_weights([0.5, 0.5])?;
+/// let counts = cost_budget(&m, &[1.0, 3.0], 100.0)?;
+/// assert_eq!(counts, [25, 25]);
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+pub fn cost_budget<const N: usize>(mixture: &Mixture<N>, costs: &[f64; N], budget: f64) -> Result<[u32; N], Error> {
+    if !(budget.is_finite() && budget >= 0.0) {
+        return Err(Error::InvalidBudget);
+    }
+    check_costs(costs)?;
+    let alpha = mixture.as_array();
+    let unit_cost = alpha.iter().zip(costs).fold(0.0, |s, (a, c)| s + a * c);
+    let samples = budget / unit_cost;
+    let mut counts = [0u32; N];
+    let mut remainders = [0.0_f64; N];
+    for ((n, r), a) in counts.iter_mut().zip(remainders.iter_mut()).zip(alpha) {
+        let quota = a * samples;
+        if quota.is_nan() || quota >= 4_294_967_296.0 {
+            return Err(Error::BudgetTooLarge);
+        }
+        let whole = libm::floor(quota);
+        *n = whole as u32;
+        *r = quota - whole;
+    }
+    // Rounding of the quotas can overshoot the budget by a few ulps; each step
+    // removes one sample from the technique furthest above its quota.
+    for _ in 0..N {
+        if spent(&counts, costs) <= budget {
+            break;
+        }
+        let over = remainders
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| counts.get(*i).is_some_and(|n| *n > 0))
+            .fold(None, |best: Option<(usize, f64)>, (i, &r)| match best {
+                Some((_, b)) if b <= r => best,
+                _ => Some((i, r)),
+            });
+        if let Some((i, _)) = over {
+            if let (Some(n), Some(r)) = (counts.get_mut(i), remainders.get_mut(i)) {
+                *n = n.saturating_sub(1);
+                *r += 1.0;
+            }
+        }
+    }
+    if spent(&counts, costs) > budget {
+        return Err(Error::BudgetTooLarge);
+    }
+    // Add single samples, largest remainder first, while they still fit.
+    for _ in 0..N {
+        let mut best: Option<usize> = None;
+        let mut best_remainder = 0.0;
+        for (i, &r) in remainders.iter().enumerate() {
+            if r > 0.0 && (best.is_none() || r > best_remainder) {
+                best = Some(i);
+                best_remainder = r;
+            }
+        }
+        let Some(i) = best else { break };
+        if let Some(r) = remainders.get_mut(i) {
+            *r = 0.0;
+        }
+        let mut trial = counts;
+        if let Some(n) = trial.get_mut(i) {
+            *n = n.saturating_add(1);
+        }
+        if spent(&trial, costs) <= budget {
+            counts = trial;
+        }
+    }
+    Ok(counts)
+}
+
+/// `Σ N_i c_i`, summed in index order.
+pub fn spent<const N: usize>(counts: &[u32; N], costs: &[f64; N]) -> f64 {
+    counts.iter().zip(costs).fold(0.0, |s, (&n, c)| s + f64::from(n) * c)
+}

@@ -1,0 +1,103 @@
+//! The settings of a [`crate::SampleAllocator`], checked once when it is built.
+
+use crate::error::Error;
+use crate::mixture::spare_mass;
+use crate::rules::{check_costs, Rule};
+
+/// The share of the mass that the default floor keeps spread over all
+/// techniques: the default floor is `DEFAULT_FLOOR_MASS / N` per technique.
+pub const DEFAULT_FLOOR_MASS: f64 = 0.1;
+
+/// The default warm-up: every technique needs this many samples before the
+/// first update moves `α`.
+pub const DEFAULT_WARMUP: u64 = 8;
+
+/// Rule, costs, defensive floor and warm-up of a [`crate::SampleAllocator`].
+///
+/// Built with [`Config::new`] and the setters; nothing is checked until
+/// [`crate::SampleAllocator::new`] (or [`Config::validate`]).
+///
+/// ```
+/// use misalloc::{Config, Rule};
+/// let config = Config::<3>::new(Rule::MEq).costs([1.0, 6.24, 3.28]).floor(0.01).warmup(16);
+/// assert!(config.validate().is_ok());
+/// assert!(Config::<3>::new(Rule::MEq).floor(0.5).validate().is_err());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config<const N: usize> {
+    rule: Rule,
+    costs: [f64; N],
+    floor: f64,
+    warmup: u64,
+}
+
+impl<const N: usize> Config<N> {
+    /// `rule` with unit costs, floor [`DEFAULT_FLOOR_MASS`]` / N` and warm-up
+    /// [`DEFAULT_WARMUP`].
+    pub fn new(rule: Rule) -> Self {
+        Config {
+            rule,
+            costs: [1.0; N],
+            floor: DEFAULT_FLOOR_MASS / N as f64,
+            warmup: DEFAULT_WARMUP,
+        }
+    }
+
+    /// The cost `c_i > 0` of one sample of each technique (any unit: only ratios matter).
+    pub fn costs(mut self, costs: [f64; N]) -> Self {
+        self.costs = costs;
+        self
+    }
+
+    /// The defensive floor `α_min` of every technique, `0 ≤ N·α_min ≤ 1`.
+    /// A floor of 0 lets a technique starve, which biases the estimate if it
+    /// alone covers part of the support of `f`.
+    pub fn floor(mut self, floor: f64) -> Self {
+        self.floor = floor;
+        self
+    }
+
+    /// The warm-up `k ≥ 2`: updates keep the current `α` until every technique
+    /// has at least `k` samples.
+    pub fn warmup(mut self, samples: u64) -> Self {
+        self.warmup = samples;
+        self
+    }
+
+    /// A different rule, all else kept.
+    pub fn rule(mut self, rule: Rule) -> Self {
+        self.rule = rule;
+        self
+    }
+
+    /// The rule.
+    pub const fn get_rule(&self) -> Rule {
+        self.rule
+    }
+
+    /// The costs.
+    pub const fn get_costs(&self) -> &[f64; N] {
+        &self.costs
+    }
+
+    /// The floor.
+    pub const fn get_floor(&self) -> f64 {
+        self.floor
+    }
+
+    /// The warm-up sample count.
+    pub const fn get_warmup(&self) -> u64 {
+        self.warmup
+    }
+
+    /// [`Error::InvalidCost`], [`Error::InvalidFloor`] or [`Error::InvalidWarmup`]
+    /// for a setting out of range.
+    pub fn validate(&self) -> Result<(), Error> {
+        check_costs(&self.costs)?;
+        spare_mass::<N>(self.floor)?;
+        if self.warmup < 2 {
+            return Err(Error::InvalidWarmup);
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,284 @@
+//! The estimators of SPEC §4 and their error bars.
+
+use crate::accumulator::RunningMoments;
+use crate::error::Error;
+use crate::sample::{bounded, check};
+
+/// An estimate of `μ = ∫ f` with its standard error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// The estimate of `μ`.
+    pub value: f64,
+    /// Its estimated standard error; `+∞` when there are too few samples to
+    /// estimate one (a technique with a single sample, say). Never NaN.
+    pub standard_error: f64,
+    /// The number of samples behind it.
+    pub samples: u64,
+}
+
+impl Estimate {
+    /// The estimated variance of [`Estimate::value`], `standard_error²`.
+    pub fn variance(&self) -> f64 {
+        self.standard_error * self.standard_error
+    }
+}
+
+/// The one-sample balance heuristic contribution `f(x) / q_α(x)` (paper eq. 27)
+/// of a sample drawn from the mixture `q_α = Σ α_k p_k`.
+///
+/// Checks the sample as [`crate::SampleAllocator::record`] does, and fails with
+/// [`Error::ZeroMixtureDensity`] when `q_α(x) = 0`.
+///
+/// ```
+/// use misalloc::{one_sample_balance, Mixture};
+/// let m = Mixture::from_weights([1.0, 1.0])?;
+/// assert_eq!(one_sample_balance(&m, 0, 3.0, &[1.0, 2.0])?, 2.0);
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+pub fn one_sample_balance<const N: usize>(
+    mixture: &crate::Mixture<N>,
+    technique: usize,
+    f: f64,
+    pdfs: &[f64; N],
+) -> Result<f64, Error> {
+    check(technique, f, pdfs)?;
+    mixture_ratio(mixture, f, pdfs)
+}
+
+/// `f / q_α` for a checked sample.
+pub(crate) fn mixture_ratio<const N: usize>(
+    mixture: &crate::Mixture<N>,
+    f: f64,
+    pdfs: &[f64; N],
+) -> Result<f64, Error> {
+    let q = mixture.density(pdfs);
+    if q == 0.0 {
+        return Err(Error::ZeroMixtureDensity);
+    }
+    bounded(f / q)
+}
+
+/// One batch of the multi-sample model: `N_i` samples planned for each
+/// technique, evaluated by the multi-sample balance heuristic (paper eq. 12)
+///
+/// `F̂ = Σ_i Σ_j f(X_ij) / Σ_k N_k p_k(X_ij)`
+///
+/// and by the equal-weight estimator (paper eq. 19)
+///
+/// `F = Σ_i (1/N_i) Σ_j f(X_ij) / S(X_ij)`.
+///
+/// Both are sums over techniques of per-technique means, so each standard error
+/// is `√(Σ_i s_i² / N_i)` from the per-technique sample variances `s_i²` (exact
+/// for fixed counts). The balance heuristic is unbiased only when every planned
+/// sample was recorded, so it refuses to evaluate an incomplete batch; the
+/// equal-weight estimator needs a sample of every technique.
+///
+/// ```
+/// use misalloc::Batch;
+/// // Two techniques on [0, 1]: p_1 = 1, p_2 = 2x; f(x) = x.
+/// let mut batch = Batch::new([1, 1]);
+/// batch.record(0, 0.5, &[1.0, 1.0])?;
+/// batch.record(1, 0.25, &[1.0, 0.5])?;
+/// let est = batch.balance()?;
+/// assert!((est.value - (0.5 / 2.0 + 0.25 / 1.5)).abs() < 1e-15);
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Batch<const N: usize> {
+    planned: [u32; N],
+    balance: [RunningMoments; N],
+    equal_weights: [RunningMoments; N],
+}
+
+impl<const N: usize> Batch<N> {
+    /// An empty batch that plans `counts[i]` samples of technique `i`.
+    pub fn new(counts: [u32; N]) -> Self {
+        Batch {
+            planned: counts,
+            balance: [RunningMoments::new(); N],
+            equal_weights: [RunningMoments::new(); N],
+        }
+    }
+
+    /// The planned counts.
+    pub const fn planned(&self) -> &[u32; N] {
+        &self.planned
+    }
+
+    /// How many samples of `technique` were recorded (0 out of range).
+    pub fn recorded(&self, technique: usize) -> u64 {
+        self.balance.get(technique).map_or(0, RunningMoments::count)
+    }
+
+    /// Whether every planned sample was recorded.
+    pub fn is_complete(&self) -> bool {
+        self.planned
+            .iter()
+            .zip(&self.balance)
+            .all(|(&n, b)| u64::from(n) == b.count())
+    }
+
+    /// Records a sample drawn by `technique`, with `f(x)` and every pdf at `x`.
+    ///
+    /// Bad input gets the errors of [`crate::SampleAllocator::record`], a sample
+    /// beyond the plan [`Error::BatchFull`]; on error nothing changes.
+    pub fn record(&mut self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<(), Error> {
+        let next = self.with_sample(technique, f, pdfs)?;
+        *self = next;
+        Ok(())
+    }
+
+    /// The batch with one more sample, without changing `self`.
+    pub(crate) fn with_sample(&self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<Self, Error> {
+        let sample = check(technique, f, pdfs)?;
+        let planned = self.planned.get(technique).copied().unwrap_or(0);
+        if self.recorded(technique) >= u64::from(planned) {
+            return Err(Error::BatchFull { technique });
+        }
+        let weighted = self
+            .planned
+            .iter()
+            .zip(pdfs)
+            .fold(0.0, |s, (&n, p)| s + f64::from(n) * p);
+        // `N_i p_i > 0` is part of `weighted`, so it is positive; the ratio is
+        // scaled by `N_i` so the balance estimate is a sum of per-technique means.
+        let balance_term = bounded(f64::from(planned) * (f / weighted))?;
+        let mut next = *self;
+        if let (Some(b), Some(e)) = (next.balance.get_mut(technique), next.equal_weights.get_mut(technique)) {
+            *b = b.pushed(balance_term)?;
+            *e = e.pushed(sample.f_over_sum)?;
+        }
+        Ok(next)
+    }
+
+    /// The multi-sample balance heuristic estimate (eq. 12) of a complete batch,
+    /// [`Error::BatchIncomplete`] otherwise.
+    pub fn balance(&self) -> Result<Estimate, Error> {
+        if !self.is_complete() {
+            return Err(Error::BatchIncomplete);
+        }
+        stratified(&self.balance)
+    }
+
+    /// The equal-weight estimate (eq. 19) from the samples recorded so far;
+    /// [`Error::MissingTechnique`] if a technique has none.
+    pub fn equal_weights(&self) -> Result<Estimate, Error> {
+        if let Some(technique) = self.equal_weights.iter().position(|e| e.count() == 0) {
+            return Err(Error::MissingTechnique { technique });
+        }
+        stratified(&self.equal_weights)
+    }
+}
+
+/// `Σ_i mean_i` with standard error `√(Σ_i s_i² / n_i)`, over non-empty strata.
+fn stratified<const N: usize>(strata: &[RunningMoments; N]) -> Result<Estimate, Error> {
+    let mut value = 0.0;
+    let mut variance = 0.0;
+    let mut samples = 0u64;
+    for s in strata.iter().filter(|s| s.count() > 0) {
+        value += s.mean();
+        variance += s.variance().map_or(f64::INFINITY, |v| v / s.count() as f64);
+        samples = samples.saturating_add(s.count());
+    }
+    if samples == 0 {
+        return Err(Error::InvalidEstimate);
+    }
+    if !value.is_finite() {
+        return Err(Error::Overflow);
+    }
+    Ok(Estimate {
+        value,
+        standard_error: libm::sqrt(variance),
+        samples,
+    })
+}
+
+/// The running combination of independent (or adaptively chosen, each
+/// unbiased) batch estimates, weighted by their sample counts:
+///
+/// `value = Σ n_t v_t / Σ n_t`, `variance = Σ n_t² s_t² / (Σ n_t)²`.
+///
+/// Each batch drawn with the `α` of its moment is unbiased on its own, so the
+/// combination is too; its standard error treats the batches as independent,
+/// which holds given the counts (a heuristic when the counts themselves adapt).
+///
+/// ```
+/// use misalloc::{Estimate, RunningEstimate};
+/// let mut run = RunningEstimate::new();
+/// run.add(&Estimate { value: 1.0, standard_error: 0.2, samples: 100 })?;
+/// run.add(&Estimate { value: 4.0, standard_error: 0.1, samples: 300 })?;
+/// let est = run.estimate().unwrap();
+/// assert_eq!(est.value, 3.25);
+/// assert_eq!(est.samples, 400);
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct RunningEstimate {
+    samples: u64,
+    weighted_sum: f64,
+    weighted_variance: f64,
+    batches: u64,
+}
+
+impl RunningEstimate {
+    /// No batch yet.
+    pub const fn new() -> Self {
+        RunningEstimate {
+            samples: 0,
+            weighted_sum: 0.0,
+            weighted_variance: 0.0,
+            batches: 0,
+        }
+    }
+
+    /// The number of batches added.
+    pub const fn batches(&self) -> u64 {
+        self.batches
+    }
+
+    /// Adds one batch estimate. [`Error::InvalidEstimate`] for a non-finite
+    /// value, a NaN or negative standard error, or no samples; [`Error::Overflow`]
+    /// if a running sum would overflow. On error nothing changes.
+    pub fn add(&mut self, estimate: &Estimate) -> Result<(), Error> {
+        if !(estimate.value.is_finite() && estimate.standard_error >= 0.0 && estimate.samples > 0) {
+            return Err(Error::InvalidEstimate);
+        }
+        let n = estimate.samples as f64;
+        let other = RunningEstimate {
+            samples: estimate.samples,
+            weighted_sum: n * estimate.value,
+            weighted_variance: n * n * estimate.variance(),
+            batches: 1,
+        };
+        self.merge(&other)
+    }
+
+    /// Combines another running estimate (of another worker, say) into this one.
+    pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
+        let weighted_sum = self.weighted_sum + other.weighted_sum;
+        if !weighted_sum.is_finite() || weighted_sum.is_nan() {
+            return Err(Error::Overflow);
+        }
+        let samples = self.samples.checked_add(other.samples).ok_or(Error::Overflow)?;
+        *self = RunningEstimate {
+            samples,
+            weighted_sum,
+            weighted_variance: self.weighted_variance + other.weighted_variance,
+            batches: self.batches.saturating_add(other.batches),
+        };
+        Ok(())
+    }
+
+    /// The combined estimate, `None` before the first batch.
+    pub fn estimate(&self) -> Option<Estimate> {
+        if self.samples == 0 {
+            return None;
+        }
+        let n = self.samples as f64;
+        Some(Estimate {
+            value: self.weighted_sum / n,
+            standard_error: libm::sqrt(self.weighted_variance) / n,
+            samples: self.samples,
+        })
+    }
+}

@@ -1,0 +1,90 @@
+//! # misalloc
+//!
+//! Decides how a fixed budget of Monte Carlo samples is split among the
+//! sampling techniques of a multiple importance sampling (MIS) estimator, and
+//! keeps deciding while the samples come in.
+//!
+//! `no_std`, no `alloc`, no `unsafe`, no panics: the technique count `N` is a
+//! const generic and all state is fixed-size, living wherever the caller puts it.
+//!
+//! * [`SampleAllocator`] — the streaming state a sampling loop feeds one sample
+//!   at a time: it learns each technique's moments ([`TechniqueAccumulator`]),
+//!   recomputes the mixture `α` on [`SampleAllocator::update`], selects the
+//!   next technique, and keeps the running one-sample estimate.
+//! * [`allocate`] — every allocation [`Rule`] as a pure function from
+//!   [`TechniqueMoments`] and costs to a [`Mixture`].
+//! * [`select`], [`select_rng`], [`TechniqueSequence`] — one-sample selection from
+//!   a uniform number, from any [`rand_core::Rng`], or with no randomness at all.
+//! * [`sample_budget`], [`cost_budget`] — integer counts for the multi-sample model.
+//! * [`Batch`], [`RunningEstimate`], [`one_sample_balance`] — the estimators and
+//!   their standard errors.
+//! * [`Error`] — every failure as a value; a failed call changes nothing.
+//!
+//! The mathematics follows Sbert, Havran, Szirmay-Kalos & Elvira, "Multiple
+//! importance sampling revisited: breaking the bounds", EURASIP J. Adv. Signal
+//! Process. 2018:15. What is proven and what is heuristic is stated at [`Rule`].
+//!
+//! ## Example
+//!
+//! Two techniques on `[0, 1]`, `p_1(x) = 1` and `p_2(x) = 2x`, for `∫ x² dx = 1/3`:
+//!
+//! ```
+//! use misalloc::{Config, Rule, SampleAllocator};
+//! use rand_core::Rng;
+//! use rand_xorshift::XorShiftRng;
+//! use rand_core::SeedableRng;
+//!
+//! let mut rng = XorShiftRng::seed_from_u64(7);
+//! let mut mis = SampleAllocator::<2>::new(Config::new(Rule::MEq).floor(0.05))?;
+//! for step in 1..=4096 {
+//!     let i = mis.select_rng(&mut rng);
+//!     let u = misalloc::unit_interval(rng.next_u64());
+//!     let x = if i == 0 { u } else { libm::sqrt(u) };
+//!     mis.record(i, x * x, &[1.0, 2.0 * x])?;
+//!     if step % 256 == 0 {
+//!         mis.update();
+//!     }
+//! }
+//! let est = mis.estimate().unwrap();
+//! assert!((est.value - 1.0 / 3.0).abs() < 4.0 * est.standard_error);
+//! assert!(mis.alpha()[1] > mis.alpha()[0]); // p_2 is closer to the integrand
+//! # Ok::<(), misalloc::Error>(())
+//! ```
+#![cfg_attr(not(test), no_std)]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+#![deny(
+    clippy::panic,
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::unreachable,
+    clippy::todo,
+    clippy::unimplemented,
+    clippy::arithmetic_side_effects
+)]
+
+mod accumulator;
+mod allocator;
+mod budget;
+mod config;
+mod error;
+mod estimators;
+mod mixture;
+mod moments;
+mod rules;
+mod sample;
+mod selection;
+mod sequence;
+
+pub use accumulator::{RunningMoments, TechniqueAccumulator, MAX_ABS};
+pub use allocator::{SampleAllocator, Update};
+pub use budget::{cost_budget, sample_budget, spent};
+pub use config::{Config, DEFAULT_FLOOR_MASS, DEFAULT_WARMUP};
+pub use error::Error;
+pub use estimators::{one_sample_balance, Batch, Estimate, RunningEstimate};
+pub use mixture::Mixture;
+pub use moments::TechniqueMoments;
+pub use rules::{allocate, Rule, MEQ_EFFICIENT_ITERATIONS};
+pub use selection::{select, select_rng, unit_interval};
+pub use sequence::TechniqueSequence;

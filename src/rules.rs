@@ -1,0 +1,180 @@
+//! The allocation rules of SPEC §3 as pure functions: moments and costs in, `α` out.
+
+use crate::error::Error;
+use crate::mixture::{normalise, spare_mass, Mixture};
+use crate::moments::TechniqueMoments;
+
+/// How raw weights `w_i` are computed from a technique's moments and cost `c_i`;
+/// `α_i = w_i / Σ_k w_k`, then the defensive floor is applied.
+///
+/// With equal costs the cost factors cancel and each rule is its cost-free form.
+/// What is proven and what is heuristic (paper = Sbert, Havran, Szirmay-Kalos &
+/// Elvira 2018, "Multiple importance sampling revisited: breaking the bounds"):
+///
+/// * [`Rule::MEq`] with equal costs: the one-sample balance heuristic with
+///   `α ∝ M_eq` never has more variance than with `α = 1/N` (paper eq. 46 with
+///   Veach's Theorem 9.4). Proven.
+/// * [`Rule::SigmaEq`] with the multi-sample equal-weight estimator (eq. 19) is
+///   its Neyman allocation, of variance `(Σ σ_i,eq)²`. Proven.
+/// * Every cost-aware form (`σ/√c`, `M/√c`, `1/(c v)`, `1/(c m²)`) is a heuristic.
+///   The paper's Theorem 4 (`M/√c` beats equal counts in efficiency) does not
+///   hold in general.
+/// * None of the rules is the optimum mixture.
+/// * [`Rule::InverseVariance`] assumes every technique is unbiased (covers the
+///   support of `f`); [`Rule::SigmaEq`], [`Rule::MEq`] and
+///   [`Rule::InverseSecondMoment`] do not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Rule {
+    /// `w_i = 1`.
+    Equal,
+    /// `w_i = 1 / (c_i v_i)` (Havran & Sbert). A zero variance gives an infinite
+    /// weight, an infinite variance a zero weight.
+    InverseVariance,
+    /// `w_i = σ_i,eq / √c_i` (Sbert et al. 2016; paper §4).
+    SigmaEq,
+    /// `w_i = M_i,eq / √c_i` (paper §5, eqs. 43, 50–52).
+    MEq,
+    /// `w_i = 1 / (c_i m²_i)` (paper §6); sound for biased techniques too.
+    InverseSecondMoment,
+    /// The fixed point of paper eq. 49 (Theorem 3),
+    /// `α_i ∝ M_i,eq / √(c_i V + C_T μ²)` with `C_T = Σ α_k c_k`,
+    /// `V = Σ M²_k,eq / α_k − μ²` and `μ = Σ μ_k,eq`, iterated from [`Rule::MEq`]
+    /// at most [`MEQ_EFFICIENT_ITERATIONS`] times. A heuristic for efficiency.
+    MEqEfficient,
+}
+
+impl Rule {
+    /// Every rule, in declaration order.
+    pub const ALL: [Rule; 6] = [
+        Rule::Equal,
+        Rule::InverseVariance,
+        Rule::SigmaEq,
+        Rule::MEq,
+        Rule::InverseSecondMoment,
+        Rule::MEqEfficient,
+    ];
+}
+
+/// The iteration cap of [`Rule::MEqEfficient`]. On SPEC Example 1 the iteration
+/// stops changing after about 20 steps; the cap bounds the time of every update.
+pub const MEQ_EFFICIENT_ITERATIONS: usize = 64;
+
+/// The mixture a rule assigns to exact or estimated moments, with the defensive
+/// floor applied: `α = floor + (1 − N·floor) · ŵ`, `ŵ = w / Σ w`.
+///
+/// Degenerate cases are defined: an infinite weight (a zero-variance technique
+/// under [`Rule::InverseVariance`], say) takes all the mass above the floor,
+/// shared equally with any other infinite weight; all weights zero gives
+/// [`Error::NoInformation`]. A NaN moment, or a negative one where the rule
+/// needs a non-negative one, gives [`Error::InvalidMoments`], so it never
+/// reaches `α`. Costs must be finite and positive ([`Error::InvalidCost`]) and
+/// `0 ≤ N·floor ≤ 1` ([`Error::InvalidFloor`]).
+///
+/// Pure: the same arguments give the same bits on every target (only `+ − × ÷`
+/// and correctly rounded `sqrt`, in a fixed order).
+///
+/// ```
+/// use misalloc::{allocate, Rule, TechniqueMoments};
+/// let m = |m_eq| TechniqueMoments { m_eq, ..Default::default() };
+/// let alpha = allocate(Rule::MEq, &[m(1.0), m(3.0)], &[1.0, 1.0], 0.0)?;
+/// assert_eq!(alpha.as_array(), &[0.25, 0.75]);
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+pub fn allocate<const N: usize>(
+    rule: Rule,
+    moments: &[TechniqueMoments; N],
+    costs: &[f64; N],
+    floor: f64,
+) -> Result<Mixture<N>, Error> {
+    let spare = spare_mass::<N>(floor)?;
+    check_costs(costs)?;
+    let weights = match rule {
+        Rule::MEqEfficient => meq_efficient(moments, costs)?,
+        _ => {
+            let mut weights = [0.0; N];
+            for (technique, (w, (m, &c))) in weights.iter_mut().zip(moments.iter().zip(costs)).enumerate() {
+                *w = raw_weight(rule, m, c).ok_or(Error::InvalidMoments { technique })?;
+            }
+            normalise(weights).ok_or(Error::NoInformation)?
+        }
+    };
+    Ok(weights.floored(floor, spare))
+}
+
+/// Fails unless every cost is finite and positive.
+pub(crate) fn check_costs<const N: usize>(costs: &[f64; N]) -> Result<(), Error> {
+    match costs.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
+        Some(technique) => Err(Error::InvalidCost { technique }),
+        None => Ok(()),
+    }
+}
+
+fn non_negative(x: f64) -> Option<f64> {
+    (x >= 0.0).then_some(x)
+}
+
+/// `1 / (c x)`, with `1/0 = +∞` and `1/∞ = 0`.
+fn reciprocal(c: f64, x: f64) -> f64 {
+    if x == 0.0 {
+        f64::INFINITY
+    } else {
+        1.0 / (c * x)
+    }
+}
+
+/// The raw weight of a closed-form rule; `None` for an invalid moment.
+fn raw_weight(rule: Rule, m: &TechniqueMoments, cost: f64) -> Option<f64> {
+    Some(match rule {
+        Rule::Equal => 1.0,
+        Rule::InverseVariance => reciprocal(cost, non_negative(m.variance)?),
+        Rule::SigmaEq => non_negative(m.sigma_eq)? / libm::sqrt(cost),
+        Rule::MEq | Rule::MEqEfficient => non_negative(m.m_eq)? / libm::sqrt(cost),
+        Rule::InverseSecondMoment => reciprocal(cost, non_negative(m.second_moment)?),
+    })
+}
+
+/// Paper eq. 49 by fixed-point iteration from the `M_eq/√c` mixture.
+///
+/// `√C_T` is common to every technique and cancels in the normalisation, so it
+/// is left out. `M` and `μ` are divided by `max M` first: the fixed point is
+/// invariant to scaling `f`, and the scaled values cannot overflow.
+fn meq_efficient<const N: usize>(moments: &[TechniqueMoments; N], costs: &[f64; N]) -> Result<Mixture<N>, Error> {
+    let mut start = [0.0; N];
+    for (technique, (w, (m, &c))) in start.iter_mut().zip(moments.iter().zip(costs)).enumerate() {
+        if !m.mu_eq.is_finite() {
+            return Err(Error::InvalidMoments { technique });
+        }
+        *w = raw_weight(Rule::MEq, m, c).ok_or(Error::InvalidMoments { technique })?;
+    }
+    let mut alpha = normalise(start).ok_or(Error::NoInformation)?;
+    let scale = moments.iter().fold(0.0_f64, |s, m| s.max(m.m_eq));
+    if !scale.is_finite() {
+        // An infinite M_eq takes all the mass already; there is nothing to iterate.
+        return Ok(alpha);
+    }
+    let m_eq = moments.map(|m| m.m_eq / scale);
+    let mu = moments.iter().fold(0.0, |s, m| s + m.mu_eq / scale);
+    let mu_sq = mu * mu;
+    for _ in 0..MEQ_EFFICIENT_ITERATIONS {
+        let a = alpha.as_array();
+        let total_cost = a.iter().zip(costs).fold(0.0, |s, (a, c)| s + a * c);
+        let spread = m_eq
+            .iter()
+            .zip(a)
+            .fold(0.0, |s, (m, &a)| if a > 0.0 { s + m * m / a } else { s });
+        let variance = (spread - mu_sq).max(0.0);
+        let mut weights = [0.0; N];
+        for (w, (m, c)) in weights.iter_mut().zip(m_eq.iter().zip(costs)) {
+            let denominator = libm::sqrt(c * variance + total_cost * mu_sq);
+            *w = if denominator > 0.0 { m / denominator } else { 0.0 };
+        }
+        if weights.iter().any(|w| !w.is_finite()) {
+            break;
+        }
+        match normalise(weights) {
+            Some(next) if next != alpha => alpha = next,
+            _ => break,
+        }
+    }
+    Ok(alpha)
+}
