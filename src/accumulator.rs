@@ -142,63 +142,100 @@ pub const MAX_ABS: f64 = 3.351_951_982_485_649_3e153;
 
 /// The two streams one technique learns from, over the samples it drew itself:
 /// `F = f(x) / Σ_k p_k(x)` and `G = f(x) / p_i(x)` (SPEC §2).
+///
+/// Both streams see the same samples, so they share one count.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct TechniqueAccumulator {
-    eq: RunningMoments,
-    own: RunningMoments,
+    count: u64,
+    eq: Deviations,
+    own: Deviations,
+}
+
+/// Mean and sum of squared deviations of one stream, its count kept outside.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+struct Deviations {
+    mean: f64,
+    sum_sq_dev: f64,
+}
+
+impl Deviations {
+    fn with_count(self, count: u64) -> RunningMoments {
+        RunningMoments {
+            count,
+            mean: self.mean,
+            sum_sq_dev: self.sum_sq_dev,
+        }
+    }
+
+    fn of(moments: RunningMoments) -> Self {
+        Deviations {
+            mean: moments.mean,
+            sum_sq_dev: moments.sum_sq_dev,
+        }
+    }
 }
 
 impl TechniqueAccumulator {
     /// An empty accumulator.
     pub const fn new() -> Self {
+        let empty = Deviations {
+            mean: 0.0,
+            sum_sq_dev: 0.0,
+        };
         TechniqueAccumulator {
-            eq: RunningMoments::new(),
-            own: RunningMoments::new(),
+            count: 0,
+            eq: empty,
+            own: empty,
         }
     }
 
     /// The number of samples of this technique.
     pub const fn count(&self) -> u64 {
-        self.own.count()
+        self.count
     }
 
     /// The stream of `F = f / S`.
-    pub const fn balance_stream(&self) -> &RunningMoments {
-        &self.eq
+    pub fn balance_stream(&self) -> RunningMoments {
+        self.eq.with_count(self.count)
     }
 
     /// The stream of `G = f / p_i`.
-    pub const fn own_stream(&self) -> &RunningMoments {
-        &self.own
+    pub fn own_stream(&self) -> RunningMoments {
+        self.own.with_count(self.count)
     }
 
     /// The accumulator with one more sample of ratios `F = f/S` and `G = f/p_i`.
     pub fn pushed(&self, f_over_sum: f64, f_over_own: f64) -> Result<Self, Error> {
+        let eq = self.balance_stream().pushed(f_over_sum)?;
+        let own = self.own_stream().pushed(f_over_own)?;
         Ok(TechniqueAccumulator {
-            eq: self.eq.pushed(f_over_sum)?,
-            own: self.own.pushed(f_over_own)?,
+            count: own.count,
+            eq: Deviations::of(eq),
+            own: Deviations::of(own),
         })
     }
 
     /// The combination of two accumulators of the same technique.
     pub fn merged(&self, other: &Self) -> Result<Self, Error> {
+        let eq = self.balance_stream().merged(&other.balance_stream())?;
+        let own = self.own_stream().merged(&other.own_stream())?;
         Ok(TechniqueAccumulator {
-            eq: self.eq.merged(&other.eq)?,
-            own: self.own.merged(&other.own)?,
+            count: own.count,
+            eq: Deviations::of(eq),
+            own: Deviations::of(own),
         })
     }
 
     /// The estimated moments, `None` below two samples (no variance yet).
     pub fn moments(&self) -> Option<TechniqueMoments> {
-        let sigma_sq = self.eq.variance()?;
-        let variance = self.own.variance()?;
+        let (eq, own) = (self.balance_stream(), self.own_stream());
         Some(TechniqueMoments {
-            mu_eq: self.eq.mean(),
-            sigma_eq: libm::sqrt(sigma_sq),
-            m_eq: libm::sqrt(self.eq.mean_square()?),
-            mu: self.own.mean(),
-            second_moment: self.own.mean_square()?,
-            variance,
+            mu_eq: eq.mean(),
+            sigma_eq: libm::sqrt(eq.variance()?),
+            m_eq: libm::sqrt(eq.mean_square()?),
+            mu: own.mean(),
+            second_moment: own.mean_square()?,
+            variance: own.variance()?,
         })
     }
 }

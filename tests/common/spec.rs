@@ -1,0 +1,363 @@
+//! The public reference examples of SPEC §6: densities, inverse-CDF samplers,
+//! integrands, composite Gauss–Legendre quadrature, and SPEC's tables.
+//!
+//! Shared by the tests (`mod common;`) and the examples
+//! (`#[path = "../tests/common/spec.rs"] mod spec;`), so there is one copy.
+#![allow(dead_code)]
+
+use core::f64::consts::PI;
+
+/// Lower end of the domain, `3 / (2π)`.
+pub const A: f64 = 3.0 / (2.0 * PI);
+/// Upper end of the domain, `π`.
+pub const B: f64 = PI;
+/// Per-sample costs of the three techniques.
+pub const COSTS: [f64; 3] = [1.0, 6.24, 3.28];
+
+/// Normalisation of `p_1 ∝ x`.
+pub fn z1() -> f64 {
+    (B * B - A * A) / 2.0
+}
+/// Normalisation of `p_2 ∝ x² − x/π`.
+pub fn z2() -> f64 {
+    (B * B * B - A * A * A) / 3.0 - (B * B - A * A) / (2.0 * PI)
+}
+/// Normalisation of `p_3 ∝ sin x`.
+pub fn z3() -> f64 {
+    A.cos() - B.cos()
+}
+
+/// `[p_1(x), p_2(x), p_3(x)]`, zero outside `[A, B]`.
+pub fn pdfs(x: f64) -> [f64; 3] {
+    if !(A..=B).contains(&x) {
+        return [0.0; 3];
+    }
+    [x / z1(), (x * x - x / PI) / z2(), x.sin().max(0.0) / z3()]
+}
+
+/// A sample of technique `k` from a uniform `u ∈ [0, 1)`, by inverse CDF.
+pub fn sample(k: usize, u: f64) -> f64 {
+    match k {
+        0 => (A * A + u * (B * B - A * A)).sqrt(),
+        1 => invert_cdf2(u),
+        _ => (A.cos() - u * (A.cos() - B.cos())).acos(),
+    }
+}
+
+fn cdf2(x: f64) -> f64 {
+    ((x * x * x - A * A * A) / 3.0 - (x * x - A * A) / (2.0 * PI)) / z2()
+}
+
+/// Inverts the cubic CDF of `p_2` by Newton steps kept inside a bisection bracket.
+fn invert_cdf2(u: f64) -> f64 {
+    let (mut lo, mut hi) = (A, B);
+    let mut x = A + u * (B - A);
+    for _ in 0..100 {
+        let g = cdf2(x) - u;
+        if g > 0.0 {
+            hi = x;
+        } else {
+            lo = x;
+        }
+        let density = (x * x - x / PI) / z2();
+        let mut next = x - g / density;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - x).abs() <= 1e-15 * x {
+            return next;
+        }
+        x = next;
+    }
+    x
+}
+
+/// The three SPEC examples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Example {
+    /// `f = x (x² − x/π) sin x`.
+    One,
+    /// `f = (x² − x/π) sin² x`.
+    Two,
+    /// `f = x + (x² − x/π) + sin x`.
+    Three,
+}
+
+impl Example {
+    /// All three, in order.
+    pub const ALL: [Example; 3] = [Example::One, Example::Two, Example::Three];
+
+    /// The integrand.
+    pub fn f(self, x: f64) -> f64 {
+        if !(A..=B).contains(&x) {
+            return 0.0;
+        }
+        let q = x * x - x / PI;
+        match self {
+            Example::One => x * q * x.sin(),
+            Example::Two => q * x.sin() * x.sin(),
+            Example::Three => x + q + x.sin(),
+        }
+    }
+
+    /// SPEC's `μ = ∫ f`.
+    pub fn mu(self) -> f64 {
+        match self {
+            Example::One => 10.28757,
+            Example::Two => 3.596148,
+            Example::Three => 15.47361,
+        }
+    }
+
+    /// SPEC's exact moments: rows `μ_eq, σ_eq, M_eq, m², v`, one column per technique.
+    pub fn moments(self) -> [[f64; 3]; 5] {
+        match self {
+            Example::One => [
+                [3.507541, 3.793457, 2.986572],
+                [1.810303, 1.682196, 1.901093],
+                [3.947156, 4.149710, 3.540306],
+                [132.5100, 129.3411, 216.8990],
+                [26.67594, 23.50702, 111.0649],
+            ],
+            Example::Two => [
+                [1.169747, 1.085503, 1.340898],
+                [0.7537278, 0.7707144, 0.6907096],
+                [1.391551, 1.331284, 1.508339],
+                [18.56568, 22.35215, 17.47692],
+                [5.633398, 9.419877, 4.544643],
+            ],
+            Example::Three => [
+                [5.288590, 5.749447, 4.435571],
+                [1.211017, 1.051310, 0.9953607],
+                [5.425472, 5.844775, 4.545880],
+                [243.5322, 274.7604, f64::INFINITY],
+                [4.099631, 35.32785, f64::INFINITY],
+            ],
+        }
+    }
+
+    /// SPEC's moments as the crate's input type (`mu` is the unbiased `μ`
+    /// where it exists: every technique covers `f`'s support but `p_3` in
+    /// Example 3 vanishes only at the endpoint, so `μ_i = μ` throughout).
+    pub fn technique_moments(self) -> [misalloc::TechniqueMoments; 3] {
+        let m = self.moments();
+        core::array::from_fn(|i| misalloc::TechniqueMoments {
+            mu_eq: m[0][i],
+            sigma_eq: m[1][i],
+            m_eq: m[2][i],
+            mu: self.mu(),
+            second_moment: m[3][i],
+            variance: m[4][i],
+        })
+    }
+}
+
+/// One row of SPEC's α / variance table.
+#[derive(Clone, Copy, Debug)]
+pub struct TableRow {
+    /// The example.
+    pub example: Example,
+    /// The rule.
+    pub rule: misalloc::Rule,
+    /// Whether the costs are used (the `/√c`, `1/(c·)` rows).
+    pub with_costs: bool,
+    /// α as printed (three decimals).
+    pub alpha: [f64; 3],
+    /// Exact one-sample variance `V1one`.
+    pub v1_one: f64,
+    /// Exact multi-sample balance variance `V1mb`.
+    pub v1_mb: f64,
+    /// Exact multi-sample equal-weight variance `V1ew`.
+    pub v1_ew: f64,
+}
+
+/// SPEC §6's table of α and exact variances per rule.
+pub fn table() -> Vec<TableRow> {
+    use misalloc::Rule::*;
+    use Example::*;
+    let r = |example, rule, with_costs, alpha, v1_one, v1_mb, v1_ew| TableRow {
+        example,
+        rule,
+        with_costs,
+        alpha,
+        v1_one,
+        v1_mb,
+        v1_ew,
+    };
+    vec![
+        r(One, Equal, false, [0.333, 0.333, 0.333], 30.168, 29.163, 29.163),
+        r(
+            One,
+            InverseVariance,
+            false,
+            [0.421, 0.478, 0.101],
+            24.221,
+            24.112,
+            49.443,
+        ),
+        r(
+            One,
+            InverseVariance,
+            true,
+            [0.797, 0.145, 0.058],
+            26.291,
+            26.176,
+            85.588,
+        ),
+        r(One, SigmaEq, false, [0.336, 0.312, 0.352], 31.037, 29.907, 29.091),
+        r(One, SigmaEq, true, [0.512, 0.191, 0.297], 31.325, 30.431, 33.410),
+        r(
+            One,
+            InverseSecondMoment,
+            false,
+            [0.379, 0.389, 0.232],
+            27.049,
+            26.554,
+            31.507,
+        ),
+        r(
+            One,
+            InverseSecondMoment,
+            true,
+            [0.740, 0.122, 0.138],
+            28.148,
+            27.853,
+            53.905,
+        ),
+        r(One, MEq, false, [0.339, 0.357, 0.304], 29.076, 28.243, 29.478),
+        r(One, MEq, true, [0.522, 0.220, 0.258], 29.801, 29.096, 33.146),
+        r(Two, Equal, false, [0.333, 0.333, 0.333], 5.0192, 4.9176, 4.9176),
+        r(
+            Two,
+            InverseVariance,
+            false,
+            [0.352, 0.211, 0.437],
+            4.6041,
+            4.5528,
+            5.5226,
+        ),
+        r(
+            Two,
+            InverseVariance,
+            true,
+            [0.679, 0.065, 0.256],
+            4.8683,
+            4.8216,
+            11.832,
+        ),
+        r(Two, SigmaEq, false, [0.340, 0.348, 0.312], 5.1090, 4.9992, 4.9069),
+        r(Two, SigmaEq, true, [0.522, 0.214, 0.264], 5.0535, 4.9750, 5.6734),
+        r(
+            Two,
+            InverseSecondMoment,
+            false,
+            [0.346, 0.287, 0.367],
+            4.8578,
+            4.7754,
+            5.0115,
+        ),
+        r(
+            Two,
+            InverseSecondMoment,
+            true,
+            [0.686, 0.091, 0.222],
+            5.0008,
+            4.9475,
+            9.4757,
+        ),
+        r(Two, MEq, false, [0.329, 0.315, 0.356], 4.9243, 4.8324, 4.9536),
+        r(Two, MEq, true, [0.505, 0.193, 0.302], 4.9127, 4.8431, 5.7784),
+        r(Three, Equal, false, [0.333, 0.333, 0.333], 13.354, 10.688, 10.688),
+        r(Three, SigmaEq, false, [0.372, 0.323, 0.306], 11.674, 9.4823, 10.613),
+        r(Three, SigmaEq, true, [0.555, 0.193, 0.252], 12.907, 11.096, 12.303),
+        r(Three, MEq, false, [0.343, 0.370, 0.287], 8.7195, 7.0534, 10.713),
+        r(Three, MEq, true, [0.528, 0.228, 0.244], 10.950, 9.3601, 11.687),
+    ]
+}
+
+/// SPEC's MEqEfficient fixed point for Example 1 with costs.
+pub const MEQ_EFFICIENT_EXAMPLE_1: [f64; 3] = [0.3685, 0.3268, 0.3047];
+
+/// Composite Gauss–Legendre quadrature of `g` over `[lo, hi]`: `panels` equal
+/// panels, 20 nodes each. For the smooth SPEC integrands 64 panels give about
+/// 1e-13 relative error.
+pub fn integrate(g: impl Fn(f64) -> f64, lo: f64, hi: f64, panels: usize) -> f64 {
+    let (nodes, weights) = gauss_legendre_20();
+    let h = (hi - lo) / panels as f64;
+    let mut total = 0.0;
+    for p in 0..panels {
+        let mid = lo + (p as f64 + 0.5) * h;
+        let mut s = 0.0;
+        for (t, w) in nodes.iter().zip(&weights) {
+            s += w * g(mid + 0.5 * h * t);
+        }
+        total += 0.5 * h * s;
+    }
+    total
+}
+
+/// Nodes and weights of the 20-point Gauss–Legendre rule on `[-1, 1]`, by
+/// Newton's method on the Legendre polynomial.
+pub fn gauss_legendre_20() -> ([f64; 20], [f64; 20]) {
+    const N: usize = 20;
+    let mut nodes = [0.0; N];
+    let mut weights = [0.0; N];
+    for i in 0..N {
+        let mut x = (PI * (i as f64 + 0.75) / (N as f64 + 0.5)).cos();
+        let mut derivative = 0.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=N {
+                let k = k as f64;
+                let p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
+                p0 = p1;
+                p1 = p2;
+            }
+            derivative = N as f64 * (x * p1 - p0) / (x * x - 1.0);
+            let step = p1 / derivative;
+            x -= step;
+            if step.abs() < 1e-16 {
+                break;
+            }
+        }
+        nodes[i] = x;
+        weights[i] = 2.0 / ((1.0 - x * x) * derivative * derivative);
+    }
+    (nodes, weights)
+}
+
+/// `∫ g` over the SPEC domain.
+pub fn integrate_domain(g: impl Fn(f64) -> f64) -> f64 {
+    integrate(g, A, B, 256)
+}
+
+/// Exact one-sample balance variance `V1 = ∫ f²/q_α − μ²` (eq. 28), by quadrature.
+pub fn v1_one_sample(example: Example, alpha: &[f64; 3]) -> f64 {
+    let q = |x: f64| pdfs(x).iter().zip(alpha).map(|(p, a)| p * a).sum::<f64>();
+    let mu = integrate_domain(|x| example.f(x));
+    integrate_domain(|x| example.f(x).powi(2) / q(x)) - mu * mu
+}
+
+/// Exact multi-sample balance variance `V1 = ∫ f²/q_α − Σ μ_i²/α_i` (eq. 13), by quadrature.
+pub fn v1_multi_balance(example: Example, alpha: &[f64; 3]) -> f64 {
+    let q = |x: f64| pdfs(x).iter().zip(alpha).map(|(p, a)| p * a).sum::<f64>();
+    let second = integrate_domain(|x| example.f(x).powi(2) / q(x));
+    let mut parts = 0.0;
+    for i in 0..3 {
+        let mu_i = integrate_domain(|x| alpha[i] * pdfs(x)[i] * example.f(x) / q(x));
+        parts += mu_i * mu_i / alpha[i];
+    }
+    second - parts
+}
+
+/// Exact multi-sample equal-weight variance `V1 = Σ σ²_i,eq / α_i` (eq. 21), by quadrature.
+pub fn v1_equal_weights(example: Example, alpha: &[f64; 3]) -> f64 {
+    let s = |x: f64| pdfs(x).iter().sum::<f64>();
+    (0..3)
+        .map(|i| {
+            let mu = integrate_domain(|x| pdfs(x)[i] * example.f(x) / s(x));
+            let m2 = integrate_domain(|x| pdfs(x)[i] * (example.f(x) / s(x)).powi(2));
+            (m2 - mu * mu) / alpha[i]
+        })
+        .sum()
+}
