@@ -64,6 +64,10 @@
     clippy::arithmetic_side_effects
 )]
 
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
+
 mod accumulator;
 mod allocator;
 mod budget;

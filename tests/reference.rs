@@ -1,6 +1,8 @@
 //! The pure rule function on SPEC §6's exact moments reproduces SPEC's α
 //! table, and the shared quadrature reproduces SPEC's moments and variances.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::spec::{self, Example};

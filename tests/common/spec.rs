@@ -3,7 +3,7 @@
 //!
 //! Shared by the tests (`mod common;`) and the examples
 //! (`#[path = "../tests/common/spec.rs"] mod spec;`), so there is one copy.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use core::f64::consts::PI;
 
