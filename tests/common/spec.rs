@@ -343,9 +343,9 @@ pub fn v1_multi_balance(example: Example, alpha: &[f64; 3]) -> f64 {
     let q = |x: f64| pdfs(x).iter().zip(alpha).map(|(p, a)| p * a).sum::<f64>();
     let second = integrate_domain(|x| example.f(x).powi(2) / q(x));
     let mut parts = 0.0;
-    for i in 0..3 {
-        let mu_i = integrate_domain(|x| alpha[i] * pdfs(x)[i] * example.f(x) / q(x));
-        parts += mu_i * mu_i / alpha[i];
+    for (i, &a) in alpha.iter().enumerate() {
+        let mu_i = integrate_domain(|x| a * pdfs(x)[i] * example.f(x) / q(x));
+        parts += mu_i * mu_i / a;
     }
     second - parts
 }
