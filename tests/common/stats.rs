@@ -81,6 +81,24 @@ impl Summary {
         ((self.m4 - self.var * self.var).max(0.0) / self.n).sqrt()
     }
 
+    /// Sample kurtosis `m4 / s⁴`.
+    pub fn kurtosis(&self) -> f64 {
+        self.m4 / (self.var * self.var)
+    }
+
+    /// Standard error of the sample variance if the true variance is `null`:
+    /// `null · √((κ̂ − 1) / n)` with `κ̂` the sample kurtosis.
+    ///
+    /// For tests of a variance against a stated value with few values this is
+    /// the better calibrated form: `se_var` is self-normalised, and a low `s²`
+    /// comes with a low `m4`, so it overstates low outliers. Simulated with
+    /// 300 normal values, `(s² − σ²)/se_var` falls below −4 with probability
+    /// 7e-4 (nominal 3e-5), the form here in either tail with ≤ 2.4e-4; with
+    /// ≥ 2000 values both tails are ≈ 4e-5, near nominal, also for Laplace values.
+    pub fn se_var_at(&self, null: f64) -> f64 {
+        null * ((self.kurtosis() - 1.0).max(0.0) / self.n).sqrt()
+    }
+
     /// Standard error of the sample standard deviation, by the delta method:
     /// `SE(s) = SE(s²) / (2 s)`.
     pub fn se_sd(&self) -> f64 {
@@ -100,4 +118,28 @@ pub fn assert_within(got: f64, want: f64, se: f64, k: f64, what: &str) {
         z.abs() <= k,
         "{what}: {got} vs {want}, off by {z:.2} standard errors ({se:.3e}); bound {k}"
     );
+}
+
+/// Asserts that the reported standard errors of independent run estimates are
+/// honest: the mean reported `SE²` equals the realised variance `s²` of the
+/// estimates within `k` standard errors of their difference.
+///
+/// Both have expectation `Var(estimate)` when each `SE²` is unbiased. The
+/// error of `s²` is [`Summary::se_var_at`] the mean `SE²` (the null value),
+/// that of the mean `SE²` is `sd(SE²)/√R`; they are combined as independent
+/// (exactly so for normal estimates, where `s²` is independent of the means).
+/// Returns `(mean SE² / s², z)` for the log.
+#[track_caller]
+pub fn assert_honest_errors(estimates: &[misalloc::Estimate], k: f64, what: &str) -> (f64, f64) {
+    let values = Summary::of(&estimates.iter().map(|e| e.value).collect::<Vec<_>>());
+    let reported = Summary::of(&estimates.iter().map(|e| e.variance()).collect::<Vec<_>>());
+    let se = values.se_var_at(reported.mean).hypot(reported.se_mean());
+    let z = (values.var - reported.mean) / se;
+    assert!(
+        z.abs() <= k,
+        "{what}: mean SE² {} vs realised variance {}, off by {z:.2} standard errors ({se:.3e}); bound {k}",
+        reported.mean,
+        values.var
+    );
+    (reported.mean / values.var, z)
 }
