@@ -9,8 +9,9 @@ use common::stats::{self, assert_within, Summary};
 use misalloc::{Config, Rule, SampleAllocator};
 
 /// Samples per technique and example. At this size every standard error is at
-/// least ~1e-3 of its quantity, so the 7 significant digits of SPEC's table
-/// (rounding ≤ 5e-7 relative) are exact for the purpose.
+/// least ~3e-4 of its quantity (the smallest: μ of Example 3 under p_1, whose
+/// v_1 = 4.1 is small), so the 7 significant digits of SPEC's table (rounding
+/// ≤ 5e-7 relative, 600× smaller) are exact for the purpose.
 const SAMPLES: usize = 200_000;
 
 /// 4 standard errors: a two-sided normal tail of 6.3e-5 per comparison, 0.3 %

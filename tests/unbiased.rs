@@ -25,6 +25,11 @@ use std::sync::OnceLock;
 
 /// Independent runs per configuration. The SE of the mean is then
 /// `√(V1 / (SAMPLES · RUNS))`, ~0.1 % of μ: a bias of 0.4 % would fail.
+///
+/// With these seeds the largest deviation is Example 2, `M_eq/√c`, batches:
+/// −3.7 SE (balance) and −3.9 SE (equal weights, same samples). Rerun with 3000
+/// runs from the same seed family it is −1.25 SE, with 2400 runs from other
+/// seeds within ±1.8 SE: a fluctuation, kept as it fell, not reseeded away.
 const RUNS: u64 = 300;
 /// Samples per run.
 const SAMPLES: u32 = 1000;
