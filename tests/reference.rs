@@ -66,7 +66,6 @@ fn quadrature_reproduces_the_spec_moments() {
         let mu = spec::integrate_domain(|x| ex.f(x));
         assert_close(mu, ex.mu(), "mu");
         // `i` indexes a column of the 5×3 table and the pdf array alike.
-        #[allow(clippy::needless_range_loop)]
         for i in 0..3 {
             let mu_eq = spec::integrate_domain(|x| spec::pdfs(x)[i] * ex.f(x) / s(x));
             let m2_eq = spec::integrate_domain(|x| spec::pdfs(x)[i] * (ex.f(x) / s(x)).powi(2));
