@@ -1,30 +1,37 @@
-//! Prints the size in bytes of the crate's state types for a few technique counts.
+//! Prints the size in bytes of the crate's state types for a few technique
+//! counts, in `f64` and in `f32`.
 //!
 //! `cargo run --example sizes`
 
 use core::mem::size_of;
-use misalloc::{Batch, Config, SampleAllocator, TechniqueAccumulator, TechniqueSequence};
+use misalloc::{Batch, Config, Float, SampleAllocator, TechniqueAccumulator, TechniqueSequence};
 
-fn row<const N: usize>() {
+fn row<const N: usize, F: Float>() {
     println!(
         "| {N:>2} | {:>4} | {:>4} | {:>4} | {:>4} |",
-        size_of::<SampleAllocator<N>>(),
-        size_of::<Config<N>>(),
-        size_of::<Batch<N>>(),
-        size_of::<TechniqueSequence<N>>(),
+        size_of::<SampleAllocator<N, F>>(),
+        size_of::<Config<N, F>>(),
+        size_of::<Batch<N, F>>(),
+        size_of::<TechniqueSequence<N, F>>(),
     );
 }
 
-fn main() {
+fn table<F: Float>(name: &str) {
+    println!();
     println!(
-        "TechniqueAccumulator: {} bytes per technique",
-        size_of::<TechniqueAccumulator>()
+        "{name}: TechniqueAccumulator {} bytes per technique",
+        size_of::<TechniqueAccumulator<F>>()
     );
     println!("|  N | SampleAllocator | Config | Batch | TechniqueSequence |");
     println!("|---:|---:|---:|---:|---:|");
-    row::<1>();
-    row::<2>();
-    row::<3>();
-    row::<8>();
-    row::<16>();
+    row::<1, F>();
+    row::<2, F>();
+    row::<3, F>();
+    row::<8, F>();
+    row::<16, F>();
+}
+
+fn main() {
+    table::<f64>("f64");
+    table::<f32>("f32");
 }

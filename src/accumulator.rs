@@ -2,6 +2,7 @@
 //! Chan, Golub & LeVeque.
 
 use crate::error::Error;
+use crate::float::Float;
 use crate::moments::TechniqueMoments;
 
 /// Running count, mean and sum of squared deviations of a stream of numbers.
@@ -22,78 +23,86 @@ use crate::moments::TechniqueMoments;
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct RunningMoments {
-    count: u64,
-    mean: f64,
-    sum_sq_dev: f64,
+pub struct RunningMoments<F: Float = f64> {
+    count: F::Count,
+    mean: F,
+    sum_sq_dev: F,
 }
 
 impl RunningMoments {
-    /// An empty accumulator.
+    /// An empty `f64` accumulator ([`RunningMoments::empty`] for any float type).
     pub const fn new() -> Self {
+        Self::empty()
+    }
+}
+
+impl<F: Float> RunningMoments<F> {
+    /// An empty accumulator.
+    pub const fn empty() -> Self {
         RunningMoments {
-            count: 0,
-            mean: 0.0,
-            sum_sq_dev: 0.0,
+            count: F::NO_COUNT,
+            mean: F::ZERO,
+            sum_sq_dev: F::ZERO,
         }
     }
 
     /// The number of values pushed.
-    pub const fn count(&self) -> u64 {
-        self.count
+    pub fn count(&self) -> u64 {
+        self.count.into()
     }
 
     /// The sample mean (0 when empty).
-    pub const fn mean(&self) -> f64 {
+    pub const fn mean(&self) -> F {
         self.mean
     }
 
     /// The sum of squared deviations from the mean, `Σ (x − x̄)²`.
-    pub const fn sum_sq_dev(&self) -> f64 {
+    pub const fn sum_sq_dev(&self) -> F {
         self.sum_sq_dev
     }
 
     /// The unbiased sample variance (`n − 1` denominator), `None` below two values.
-    pub fn variance(&self) -> Option<f64> {
-        match self.count {
+    pub fn variance(&self) -> Option<F> {
+        match self.count() {
             0 | 1 => None,
-            n => Some(self.sum_sq_dev / n.saturating_sub(1) as f64),
+            n => Some(self.sum_sq_dev / F::from_u64(n.saturating_sub(1))),
         }
     }
 
     /// The mean of the squares, `Σ x² / n`, computed from the mean and the
     /// deviations (no separate sum of squares is kept). `None` when empty.
-    pub fn mean_square(&self) -> Option<f64> {
-        match self.count {
+    pub fn mean_square(&self) -> Option<F> {
+        match self.count() {
             0 => None,
-            n => Some(self.sum_sq_dev / n as f64 + self.mean * self.mean),
+            n => Some(self.sum_sq_dev / F::from_u64(n) + self.mean * self.mean),
         }
     }
 
     /// The standard error of the mean, `s / √n`; `None` below two values.
-    pub fn standard_error(&self) -> Option<f64> {
-        self.variance().map(|v| libm::sqrt(v / self.count as f64))
+    pub fn standard_error(&self) -> Option<F> {
+        self.variance().map(|v| (v / F::from_u64(self.count())).sqrt())
     }
 
     /// Adds one value. A NaN or infinite value ([`Error::NonFiniteValue`]), one
-    /// larger in magnitude than [`MAX_ABS`], or one that would make the running
-    /// sum of squares overflow ([`Error::Overflow`]) is refused and nothing changes.
-    pub fn push(&mut self, x: f64) -> Result<(), Error> {
+    /// larger in magnitude than [`Float::MAX_ABS`], or one that would make the
+    /// running sum of squares (or, for `f32`, the count) overflow
+    /// ([`Error::Overflow`]) is refused and nothing changes.
+    pub fn push(&mut self, x: F) -> Result<(), Error> {
         *self = self.pushed(x)?;
         Ok(())
     }
 
     /// The accumulator with `x` added, without changing `self`.
-    pub fn pushed(&self, x: f64) -> Result<Self, Error> {
+    pub fn pushed(&self, x: F) -> Result<Self, Error> {
         if !x.is_finite() {
             return Err(Error::NonFiniteValue);
         }
-        if x.abs() > MAX_ABS {
+        if x.abs() > F::MAX_ABS {
             return Err(Error::Overflow);
         }
-        let count = self.count.checked_add(1).ok_or(Error::Overflow)?;
+        let count = self.count().checked_add(1).ok_or(Error::Overflow)?;
         let delta = x - self.mean;
-        let mean = self.mean + delta / count as f64;
+        let mean = self.mean + delta / F::from_u64(count);
         // Both factors have the sign of `delta`, so the increment is never negative.
         let sum_sq_dev = self.sum_sq_dev + delta * (x - mean);
         Self::checked(count, mean, sum_sq_dev)
@@ -107,28 +116,37 @@ impl RunningMoments {
 
     /// The combination of `self` and `other`, without changing either.
     pub fn merged(&self, other: &Self) -> Result<Self, Error> {
-        if other.count == 0 {
+        if other.count() == 0 {
             return Ok(*self);
         }
-        if self.count == 0 {
+        if self.count() == 0 {
             return Ok(*other);
         }
-        let count = self.count.checked_add(other.count).ok_or(Error::Overflow)?;
-        let (na, nb, n) = (self.count as f64, other.count as f64, count as f64);
+        let count = self.count().checked_add(other.count()).ok_or(Error::Overflow)?;
+        let (na, nb, n) = (
+            F::from_u64(self.count()),
+            F::from_u64(other.count()),
+            F::from_u64(count),
+        );
         let delta = other.mean - self.mean;
         let mean = self.mean + delta * (nb / n);
         let sum_sq_dev = self.sum_sq_dev + other.sum_sq_dev + delta * delta * (na * (nb / n));
         Self::checked(count, mean, sum_sq_dev)
     }
 
-    fn checked(count: u64, mean: f64, sum_sq_dev: f64) -> Result<Self, Error> {
+    fn checked(count: u64, mean: F, sum_sq_dev: F) -> Result<Self, Error> {
         // The mean square adds `mean²` to `sum_sq_dev / n`; keeping both below
-        // `f64::MAX / 2` keeps it finite too.
-        if mean.is_finite() && sum_sq_dev.is_finite() && mean.abs() <= MAX_ABS && sum_sq_dev <= f64::MAX / 2.0 {
+        // `MAX / 2` keeps it finite too.
+        let count = F::Count::try_from(count).map_err(|_| Error::Overflow)?;
+        if mean.is_finite()
+            && sum_sq_dev.is_finite()
+            && mean.abs() <= F::MAX_ABS
+            && sum_sq_dev <= F::MAX / (F::ONE + F::ONE)
+        {
             Ok(RunningMoments {
                 count,
                 mean,
-                sum_sq_dev: sum_sq_dev.max(0.0),
+                sum_sq_dev: sum_sq_dev.max(F::ZERO),
             })
         } else {
             Err(Error::Overflow)
@@ -136,30 +154,32 @@ impl RunningMoments {
     }
 }
 
-/// The largest magnitude a streamed value may have: `2^510`, so that its square
-/// (and the square of a difference of two such values) stays far below `f64::MAX`.
-pub const MAX_ABS: f64 = 3.351_951_982_485_649_3e153;
+/// The largest magnitude a streamed `f64` value may have: `2^510`, so that its
+/// square (and the square of a difference of two such values) stays far below
+/// `f64::MAX`. The limit of each float type is [`Float::MAX_ABS`]
+/// (`2^62` for `f32`).
+pub const MAX_ABS: f64 = <f64 as Float>::MAX_ABS;
 
 /// The two streams one technique learns from, over the samples it drew itself:
 /// `F = f(x) / Σ_k p_k(x)` and `G = f(x) / p_i(x)` (SPEC §2).
 ///
 /// Both streams see the same samples, so they share one count.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct TechniqueAccumulator {
-    count: u64,
-    eq: Deviations,
-    own: Deviations,
+pub struct TechniqueAccumulator<F: Float = f64> {
+    count: F::Count,
+    eq: Deviations<F>,
+    own: Deviations<F>,
 }
 
 /// Mean and sum of squared deviations of one stream, its count kept outside.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-struct Deviations {
-    mean: f64,
-    sum_sq_dev: f64,
+struct Deviations<F> {
+    mean: F,
+    sum_sq_dev: F,
 }
 
-impl Deviations {
-    fn with_count(self, count: u64) -> RunningMoments {
+impl<F: Float> Deviations<F> {
+    fn with_count(self, count: F::Count) -> RunningMoments<F> {
         RunningMoments {
             count,
             mean: self.mean,
@@ -167,7 +187,7 @@ impl Deviations {
         }
     }
 
-    fn of(moments: RunningMoments) -> Self {
+    fn of(moments: RunningMoments<F>) -> Self {
         Deviations {
             mean: moments.mean,
             sum_sq_dev: moments.sum_sq_dev,
@@ -176,36 +196,43 @@ impl Deviations {
 }
 
 impl TechniqueAccumulator {
-    /// An empty accumulator.
+    /// An empty `f64` accumulator ([`TechniqueAccumulator::empty`] for any float type).
     pub const fn new() -> Self {
+        Self::empty()
+    }
+}
+
+impl<F: Float> TechniqueAccumulator<F> {
+    /// An empty accumulator.
+    pub const fn empty() -> Self {
         let empty = Deviations {
-            mean: 0.0,
-            sum_sq_dev: 0.0,
+            mean: F::ZERO,
+            sum_sq_dev: F::ZERO,
         };
         TechniqueAccumulator {
-            count: 0,
+            count: F::NO_COUNT,
             eq: empty,
             own: empty,
         }
     }
 
     /// The number of samples of this technique.
-    pub const fn count(&self) -> u64 {
-        self.count
+    pub fn count(&self) -> u64 {
+        self.count.into()
     }
 
     /// The stream of `F = f / S`.
-    pub fn balance_stream(&self) -> RunningMoments {
+    pub fn balance_stream(&self) -> RunningMoments<F> {
         self.eq.with_count(self.count)
     }
 
     /// The stream of `G = f / p_i`.
-    pub fn own_stream(&self) -> RunningMoments {
+    pub fn own_stream(&self) -> RunningMoments<F> {
         self.own.with_count(self.count)
     }
 
     /// The accumulator with one more sample of ratios `F = f/S` and `G = f/p_i`.
-    pub fn pushed(&self, f_over_sum: f64, f_over_own: f64) -> Result<Self, Error> {
+    pub fn pushed(&self, f_over_sum: F, f_over_own: F) -> Result<Self, Error> {
         let eq = self.balance_stream().pushed(f_over_sum)?;
         let own = self.own_stream().pushed(f_over_own)?;
         Ok(TechniqueAccumulator {
@@ -227,12 +254,12 @@ impl TechniqueAccumulator {
     }
 
     /// The estimated moments, `None` below two samples (no variance yet).
-    pub fn moments(&self) -> Option<TechniqueMoments> {
+    pub fn moments(&self) -> Option<TechniqueMoments<F>> {
         let (eq, own) = (self.balance_stream(), self.own_stream());
         Some(TechniqueMoments {
             mu_eq: eq.mean(),
-            sigma_eq: libm::sqrt(eq.variance()?),
-            m_eq: libm::sqrt(eq.mean_square()?),
+            sigma_eq: eq.variance()?.sqrt(),
+            m_eq: eq.mean_square()?.sqrt(),
             mu: own.mean(),
             second_moment: own.mean_square()?,
             variance: own.variance()?,

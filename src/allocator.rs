@@ -6,6 +6,7 @@ use crate::budget::{cost_budget, sample_budget};
 use crate::config::Config;
 use crate::error::Error;
 use crate::estimators::{mixture_ratio, Batch, Estimate};
+use crate::float::Float;
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
 use crate::rules::allocate;
@@ -49,49 +50,52 @@ pub enum Update {
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SampleAllocator<const N: usize> {
-    config: Config<N>,
-    techniques: [TechniqueAccumulator; N],
-    mixture: Mixture<N>,
-    one_sample: RunningMoments,
+pub struct SampleAllocator<const N: usize, F: Float = f64> {
+    config: Config<N, F>,
+    techniques: [TechniqueAccumulator<F>; N],
+    mixture: Mixture<N, F>,
+    one_sample: RunningMoments<F>,
     frozen: bool,
 }
 
-impl<const N: usize> SampleAllocator<N> {
+impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// A fresh state with equal `α`; fails if the configuration is invalid.
-    pub fn new(config: Config<N>) -> Result<Self, Error> {
+    ///
+    /// The float type is the configuration's: `SampleAllocator::<3>::new(..)`
+    /// is `f64`, `SampleAllocator::<3, f32>::new(..)` is `f32`.
+    pub fn new(config: Config<N, F>) -> Result<Self, Error> {
         config.validate()?;
         Ok(SampleAllocator {
             config,
-            techniques: [TechniqueAccumulator::new(); N],
-            mixture: Mixture::equal(),
-            one_sample: RunningMoments::new(),
+            techniques: [TechniqueAccumulator::empty(); N],
+            mixture: Mixture::uniform(),
+            one_sample: RunningMoments::empty(),
             frozen: false,
         })
     }
 
     /// The configuration.
-    pub const fn config(&self) -> &Config<N> {
+    pub const fn config(&self) -> &Config<N, F> {
         &self.config
     }
 
     /// The current mixture `α`.
-    pub const fn mixture(&self) -> &Mixture<N> {
+    pub const fn mixture(&self) -> &Mixture<N, F> {
         &self.mixture
     }
 
     /// The current `α` as an array.
-    pub const fn alpha(&self) -> &[f64; N] {
+    pub const fn alpha(&self) -> &[F; N] {
         self.mixture.as_array()
     }
 
     /// The accumulator of one technique, `None` out of range.
-    pub fn technique(&self, technique: usize) -> Option<&TechniqueAccumulator> {
+    pub fn technique(&self, technique: usize) -> Option<&TechniqueAccumulator<F>> {
         self.techniques.get(technique)
     }
 
     /// The estimated moments of one technique, `None` out of range or below two samples.
-    pub fn moments(&self, technique: usize) -> Option<TechniqueMoments> {
+    pub fn moments(&self, technique: usize) -> Option<TechniqueMoments<F>> {
         self.techniques.get(technique)?.moments()
     }
 
@@ -111,7 +115,7 @@ impl<const N: usize> SampleAllocator<N> {
     /// [`Error::ZeroMixtureDensity`] and [`Error::Overflow`] (a ratio whose
     /// square, or a running sum of squares, would overflow; this is where
     /// subnormal pdfs end). Negative `f` is valid. Time linear in `N`.
-    pub fn record(&mut self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<f64, Error> {
+    pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<F, Error> {
         let techniques = self.learned(technique, f, pdfs)?;
         let contribution = mixture_ratio(&self.mixture, f, pdfs)?;
         let one_sample = self.one_sample.pushed(contribution)?;
@@ -123,7 +127,7 @@ impl<const N: usize> SampleAllocator<N> {
     /// Learns from a sample without adding it to the one-sample estimate: for
     /// samples evaluated by another estimator (a multi-sample batch, say). Same
     /// errors as [`SampleAllocator::record`] except [`Error::ZeroMixtureDensity`].
-    pub fn learn(&mut self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<(), Error> {
+    pub fn learn(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
         self.techniques = self.learned(technique, f, pdfs)?;
         Ok(())
     }
@@ -132,10 +136,10 @@ impl<const N: usize> SampleAllocator<N> {
     /// or neither (errors of [`Batch::record`]).
     pub fn record_batch(
         &mut self,
-        batch: &mut Batch<N>,
+        batch: &mut Batch<N, F>,
         technique: usize,
-        f: f64,
-        pdfs: &[f64; N],
+        f: F,
+        pdfs: &[F; N],
     ) -> Result<(), Error> {
         let techniques = self.learned(technique, f, pdfs)?;
         let next = batch.with_sample(technique, f, pdfs)?;
@@ -144,7 +148,7 @@ impl<const N: usize> SampleAllocator<N> {
         Ok(())
     }
 
-    fn learned(&self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<[TechniqueAccumulator; N], Error> {
+    fn learned(&self, technique: usize, f: F, pdfs: &[F; N]) -> Result<[TechniqueAccumulator<F>; N], Error> {
         let sample = check(technique, f, pdfs)?;
         let mut techniques = self.techniques;
         if let Some(t) = techniques.get_mut(sample.technique) {
@@ -161,7 +165,7 @@ impl<const N: usize> SampleAllocator<N> {
             return Update::Frozen;
         }
         let warm = self.config.get_warmup();
-        let mut moments = [TechniqueMoments::default(); N];
+        let mut moments = [TechniqueMoments::<F>::default(); N];
         for (m, t) in moments.iter_mut().zip(&self.techniques) {
             match t.moments() {
                 Some(found) if t.count() >= warm => *m = found,
@@ -201,7 +205,7 @@ impl<const N: usize> SampleAllocator<N> {
     }
 
     /// One-sample model: the technique for a uniform `u ∈ [0, 1)` ([`select`]).
-    pub fn select(&self, u: f64) -> usize {
+    pub fn select(&self, u: F) -> usize {
         select(&self.mixture, u)
     }
 
@@ -218,27 +222,27 @@ impl<const N: usize> SampleAllocator<N> {
 
     /// Multi-sample model: counts for a cost budget from the current `α` and the
     /// configured costs ([`cost_budget`]).
-    pub fn cost_budget(&self, budget: f64) -> Result<[u32; N], Error> {
+    pub fn cost_budget(&self, budget: F) -> Result<[u32; N], Error> {
         cost_budget(&self.mixture, self.config.get_costs(), budget)
     }
 
     /// A batch planned for a sample budget: `Batch::new(self.sample_budget(..))`.
-    pub fn plan_batch(&self, budget: u32, min_per_technique: u32) -> Batch<N> {
-        Batch::new(self.sample_budget(budget, min_per_technique))
+    pub fn plan_batch(&self, budget: u32, min_per_technique: u32) -> Batch<N, F> {
+        Batch::with_plan(self.sample_budget(budget, min_per_technique))
     }
 
     /// The running one-sample estimate over every sample passed to
     /// [`SampleAllocator::record`], `None` before the first. Each contribution
     /// is unbiased given the `α` it was drawn with, so the mean is unbiased
     /// under adaptation too; the standard error `s/√n` pools all contributions.
-    pub fn estimate(&self) -> Option<Estimate> {
+    pub fn estimate(&self) -> Option<Estimate<F>> {
         let n = self.one_sample.count();
         if n == 0 {
             return None;
         }
         Some(Estimate {
             value: self.one_sample.mean(),
-            standard_error: self.one_sample.standard_error().unwrap_or(f64::INFINITY),
+            standard_error: self.one_sample.standard_error().unwrap_or(F::INFINITY),
             samples: n,
         })
     }

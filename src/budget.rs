@@ -1,6 +1,7 @@
 //! Fixed budgets for the multi-sample model: integer counts from a mixture (SPEC §5).
 
 use crate::error::Error;
+use crate::float::Float;
 use crate::mixture::Mixture;
 use crate::rules::check_costs;
 
@@ -25,7 +26,11 @@ use crate::rules::check_costs;
 /// assert_eq!(sample_budget(&m, 7, 2), [3, 2, 2]);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-pub fn sample_budget<const N: usize>(mixture: &Mixture<N>, budget: u32, min_per_technique: u32) -> [u32; N] {
+pub fn sample_budget<const N: usize, F: Float>(
+    mixture: &Mixture<N, F>,
+    budget: u32,
+    min_per_technique: u32,
+) -> [u32; N] {
     let alpha = mixture.as_array();
     let minimum = min_per_technique as u64;
     let fits_minimum = minimum.saturating_mul(N as u64) <= u64::from(budget);
@@ -39,12 +44,12 @@ pub fn sample_budget<const N: usize>(mixture: &Mixture<N>, budget: u32, min_per_
         let free_mass = alpha
             .iter()
             .zip(&free)
-            .fold(0.0, |s, (a, &f)| if f { s + a } else { s });
+            .fold(F::ZERO, |s, (&a, &f)| if f { s + a } else { s });
         let raised = free.iter().filter(|f| !**f).count() as u64;
         let left = u64::from(budget).saturating_sub(raised.saturating_mul(minimum));
         let mut changed = false;
         for (f, a) in free.iter_mut().zip(alpha) {
-            if *f && (free_mass <= 0.0 || a / free_mass * (left as f64) < minimum as f64) {
+            if *f && (free_mass <= F::ZERO || *a / free_mass * F::from_u64(left) < F::from_u64(minimum)) {
                 *f = false;
                 changed = true;
             }
@@ -66,14 +71,14 @@ pub fn sample_budget<const N: usize>(mixture: &Mixture<N>, budget: u32, min_per_
 
 /// Largest-remainder apportionment of `total` among the techniques marked
 /// `active`, in proportion to their `α` renormalised over the active ones.
-fn largest_remainder<const N: usize>(alpha: &[f64; N], active: &[bool; N], total: u64) -> [u32; N] {
+fn largest_remainder<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N], total: u64) -> [u32; N] {
     let mass = alpha
         .iter()
         .zip(active)
-        .fold(0.0, |s, (a, &on)| if on { s + a } else { s });
+        .fold(F::ZERO, |s, (&a, &on)| if on { s + a } else { s });
     let mut counts = [0u32; N];
-    let mut remainders = [-1.0_f64; N];
-    if mass <= 0.0 {
+    let mut remainders = [-F::ONE; N];
+    if mass <= F::ZERO {
         // Nothing is active (every active weight is zero): give all to the heaviest technique.
         give_rest(&mut counts, alpha, total);
         return counts;
@@ -85,10 +90,10 @@ fn largest_remainder<const N: usize>(alpha: &[f64; N], active: &[bool; N], total
         .zip(alpha.iter().zip(active))
     {
         if on {
-            let quota = a / mass * total as f64;
-            let whole = libm::floor(quota);
+            let quota = *a / mass * F::from_u64(total);
+            let whole = quota.floor();
             // `whole ≤ quota ≤ total ≤ u32::MAX`, so the cast is exact.
-            *n = whole as u32;
+            *n = whole.to_u32();
             *r = quota - whole;
             assigned = assigned.saturating_add(u64::from(*n));
         }
@@ -96,9 +101,9 @@ fn largest_remainder<const N: usize>(alpha: &[f64; N], active: &[bool; N], total
     let mut deficit = total.saturating_sub(assigned);
     while deficit > 0 {
         let mut best: Option<usize> = None;
-        let mut best_remainder = 0.0;
+        let mut best_remainder = F::ZERO;
         for (i, &r) in remainders.iter().enumerate() {
-            if r >= 0.0 && (best.is_none() || r > best_remainder) {
+            if r >= F::ZERO && (best.is_none() || r > best_remainder) {
                 best = Some(i);
                 best_remainder = r;
             }
@@ -106,7 +111,7 @@ fn largest_remainder<const N: usize>(alpha: &[f64; N], active: &[bool; N], total
         let Some(i) = best else { break };
         if let (Some(n), Some(r)) = (counts.get_mut(i), remainders.get_mut(i)) {
             *n = n.saturating_add(1);
-            *r = -1.0;
+            *r = -F::ONE;
         }
         deficit = deficit.saturating_sub(1);
     }
@@ -117,12 +122,12 @@ fn largest_remainder<const N: usize>(alpha: &[f64; N], active: &[bool; N], total
 }
 
 /// Adds `rest` to the count of the technique with the largest `α`.
-fn give_rest<const N: usize>(counts: &mut [u32; N], alpha: &[f64; N], rest: u64) {
+fn give_rest<const N: usize, F: Float>(counts: &mut [u32; N], alpha: &[F; N], rest: u64) {
     if rest == 0 {
         return;
     }
     let heaviest = alpha.iter().enumerate().fold(0, |best, (i, &a)| {
-        if a > alpha.get(best).copied().unwrap_or(0.0) {
+        if a > alpha.get(best).copied().unwrap_or(F::ZERO) {
             i
         } else {
             best
@@ -152,23 +157,27 @@ fn give_rest<const N: usize>(counts: &mut [u32; N], alpha: &[f64; N], rest: u64)
 /// assert_eq!(counts, [25, 25]);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-pub fn cost_budget<const N: usize>(mixture: &Mixture<N>, costs: &[f64; N], budget: f64) -> Result<[u32; N], Error> {
-    if !(budget.is_finite() && budget >= 0.0) {
+pub fn cost_budget<const N: usize, F: Float>(
+    mixture: &Mixture<N, F>,
+    costs: &[F; N],
+    budget: F,
+) -> Result<[u32; N], Error> {
+    if !(budget.is_finite() && budget >= F::ZERO) {
         return Err(Error::InvalidBudget);
     }
     check_costs(costs)?;
     let alpha = mixture.as_array();
-    let unit_cost = alpha.iter().zip(costs).fold(0.0, |s, (a, c)| s + a * c);
+    let unit_cost = alpha.iter().zip(costs).fold(F::ZERO, |s, (&a, &c)| s + a * c);
     let samples = budget / unit_cost;
     let mut counts = [0u32; N];
-    let mut remainders = [0.0_f64; N];
-    for ((n, r), a) in counts.iter_mut().zip(remainders.iter_mut()).zip(alpha) {
+    let mut remainders = [F::ZERO; N];
+    for ((n, r), &a) in counts.iter_mut().zip(remainders.iter_mut()).zip(alpha) {
         let quota = a * samples;
-        if quota.is_nan() || quota >= 4_294_967_296.0 {
+        if quota.is_nan() || quota >= F::from_u64(1 << 32) {
             return Err(Error::BudgetTooLarge);
         }
-        let whole = libm::floor(quota);
-        *n = whole as u32;
+        let whole = quota.floor();
+        *n = whole.to_u32();
         *r = quota - whole;
     }
     // Rounding of the quotas can overshoot the budget by a few ulps; each step
@@ -181,14 +190,14 @@ pub fn cost_budget<const N: usize>(mixture: &Mixture<N>, costs: &[f64; N], budge
             .iter()
             .enumerate()
             .filter(|(i, _)| counts.get(*i).is_some_and(|n| *n > 0))
-            .fold(None, |best: Option<(usize, f64)>, (i, &r)| match best {
+            .fold(None, |best: Option<(usize, F)>, (i, &r)| match best {
                 Some((_, b)) if b <= r => best,
                 _ => Some((i, r)),
             });
         if let Some((i, _)) = over {
             if let (Some(n), Some(r)) = (counts.get_mut(i), remainders.get_mut(i)) {
                 *n = n.saturating_sub(1);
-                *r += 1.0;
+                *r += F::ONE;
             }
         }
     }
@@ -198,16 +207,16 @@ pub fn cost_budget<const N: usize>(mixture: &Mixture<N>, costs: &[f64; N], budge
     // Add single samples, largest remainder first, while they still fit.
     for _ in 0..N {
         let mut best: Option<usize> = None;
-        let mut best_remainder = 0.0;
+        let mut best_remainder = F::ZERO;
         for (i, &r) in remainders.iter().enumerate() {
-            if r > 0.0 && (best.is_none() || r > best_remainder) {
+            if r > F::ZERO && (best.is_none() || r > best_remainder) {
                 best = Some(i);
                 best_remainder = r;
             }
         }
         let Some(i) = best else { break };
         if let Some(r) = remainders.get_mut(i) {
-            *r = 0.0;
+            *r = F::ZERO;
         }
         let mut trial = counts;
         if let Some(n) = trial.get_mut(i) {
@@ -221,6 +230,9 @@ pub fn cost_budget<const N: usize>(mixture: &Mixture<N>, costs: &[f64; N], budge
 }
 
 /// `Σ N_i c_i`, summed in index order.
-pub fn spent<const N: usize>(counts: &[u32; N], costs: &[f64; N]) -> f64 {
-    counts.iter().zip(costs).fold(0.0, |s, (&n, c)| s + f64::from(n) * c)
+pub fn spent<const N: usize, F: Float>(counts: &[u32; N], costs: &[F; N]) -> F {
+    counts
+        .iter()
+        .zip(costs)
+        .fold(F::ZERO, |s, (&n, &c)| s + F::from_u32(n) * c)
 }

@@ -1,6 +1,7 @@
 //! The settings of a [`crate::SampleAllocator`], checked once when it is built.
 
 use crate::error::Error;
+use crate::float::Float;
 use crate::mixture::spare_mass;
 use crate::rules::{check_costs, Rule};
 
@@ -24,27 +25,31 @@ pub const DEFAULT_WARMUP: u64 = 8;
 /// assert!(Config::<3>::new(Rule::MEq).floor(0.5).validate().is_err());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Config<const N: usize> {
+pub struct Config<const N: usize, F: Float = f64> {
     rule: Rule,
-    costs: [f64; N],
-    floor: f64,
+    costs: [F; N],
+    floor: F,
     warmup: u64,
 }
 
-impl<const N: usize> Config<N> {
+impl<const N: usize, F: Float> Config<N, F> {
     /// `rule` with unit costs, floor [`DEFAULT_FLOOR_MASS`]` / N` and warm-up
     /// [`DEFAULT_WARMUP`].
+    ///
+    /// Generic over the float type, which the context decides:
+    /// `Config::<3>::new(..)` and a `Config` passed to
+    /// `SampleAllocator::<3>::new` are `f64`, `Config::<3, f32>::new(..)` is `f32`.
     pub fn new(rule: Rule) -> Self {
         Config {
             rule,
-            costs: [1.0; N],
-            floor: DEFAULT_FLOOR_MASS / N as f64,
+            costs: [F::ONE; N],
+            floor: F::from_f64(DEFAULT_FLOOR_MASS) / F::from_usize(N),
             warmup: DEFAULT_WARMUP,
         }
     }
 
     /// The cost `c_i > 0` of one sample of each technique (any unit: only ratios matter).
-    pub fn costs(mut self, costs: [f64; N]) -> Self {
+    pub fn costs(mut self, costs: [F; N]) -> Self {
         self.costs = costs;
         self
     }
@@ -52,7 +57,7 @@ impl<const N: usize> Config<N> {
     /// The defensive floor `α_min` of every technique, `0 ≤ N·α_min ≤ 1`.
     /// A floor of 0 lets a technique starve, which biases the estimate if it
     /// alone covers part of the support of `f`.
-    pub fn floor(mut self, floor: f64) -> Self {
+    pub fn floor(mut self, floor: F) -> Self {
         self.floor = floor;
         self
     }
@@ -76,12 +81,12 @@ impl<const N: usize> Config<N> {
     }
 
     /// The costs.
-    pub const fn get_costs(&self) -> &[f64; N] {
+    pub const fn get_costs(&self) -> &[F; N] {
         &self.costs
     }
 
     /// The floor.
-    pub const fn get_floor(&self) -> f64 {
+    pub const fn get_floor(&self) -> F {
         self.floor
     }
 
@@ -94,7 +99,7 @@ impl<const N: usize> Config<N> {
     /// for a setting out of range.
     pub fn validate(&self) -> Result<(), Error> {
         check_costs(&self.costs)?;
-        spare_mass::<N>(self.floor)?;
+        spare_mass::<N, F>(self.floor)?;
         if self.warmup < 2 {
             return Err(Error::InvalidWarmup);
         }

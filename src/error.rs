@@ -41,7 +41,8 @@ pub enum Error {
     /// estimator is undefined for it (use [`crate::SampleAllocator::learn`]).
     ZeroMixtureDensity,
     /// A value derived from the input (a ratio `f/p`, its square, or a running
-    /// sum of squares) would overflow `f64`.
+    /// sum of squares) would overflow the float type, or (for `f32`) a
+    /// sample count would overflow its `u32`.
     Overflow,
     /// A cost was zero, negative, NaN or infinite.
     InvalidCost {

@@ -2,23 +2,24 @@
 
 use crate::accumulator::RunningMoments;
 use crate::error::Error;
+use crate::float::Float;
 use crate::sample::{bounded, check};
 
 /// An estimate of `μ = ∫ f` with its standard error.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Estimate {
+pub struct Estimate<F = f64> {
     /// The estimate of `μ`.
-    pub value: f64,
+    pub value: F,
     /// Its estimated standard error; `+∞` when there are too few samples to
     /// estimate one (a technique with a single sample, say). Never NaN.
-    pub standard_error: f64,
+    pub standard_error: F,
     /// The number of samples behind it.
     pub samples: u64,
 }
 
-impl Estimate {
+impl<F: Float> Estimate<F> {
     /// The estimated variance of [`Estimate::value`], `standard_error²`.
-    pub fn variance(&self) -> f64 {
+    pub fn variance(&self) -> F {
         self.standard_error * self.standard_error
     }
 }
@@ -35,24 +36,24 @@ impl Estimate {
 /// assert_eq!(one_sample_balance(&m, 0, 3.0, &[1.0, 2.0])?, 2.0);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-pub fn one_sample_balance<const N: usize>(
-    mixture: &crate::Mixture<N>,
+pub fn one_sample_balance<const N: usize, F: Float>(
+    mixture: &crate::Mixture<N, F>,
     technique: usize,
-    f: f64,
-    pdfs: &[f64; N],
-) -> Result<f64, Error> {
+    f: F,
+    pdfs: &[F; N],
+) -> Result<F, Error> {
     check(technique, f, pdfs)?;
     mixture_ratio(mixture, f, pdfs)
 }
 
 /// `f / q_α` for a checked sample.
-pub(crate) fn mixture_ratio<const N: usize>(
-    mixture: &crate::Mixture<N>,
-    f: f64,
-    pdfs: &[f64; N],
-) -> Result<f64, Error> {
+pub(crate) fn mixture_ratio<const N: usize, F: Float>(
+    mixture: &crate::Mixture<N, F>,
+    f: F,
+    pdfs: &[F; N],
+) -> Result<F, Error> {
     let q = mixture.density(pdfs);
-    if q == 0.0 {
+    if q == F::ZERO {
         return Err(Error::ZeroMixtureDensity);
     }
     bounded(f / q)
@@ -84,19 +85,27 @@ pub(crate) fn mixture_ratio<const N: usize>(
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Batch<const N: usize> {
+pub struct Batch<const N: usize, F: Float = f64> {
     planned: [u32; N],
-    balance: [RunningMoments; N],
-    equal_weights: [RunningMoments; N],
+    balance: [RunningMoments<F>; N],
+    equal_weights: [RunningMoments<F>; N],
 }
 
 impl<const N: usize> Batch<N> {
-    /// An empty batch that plans `counts[i]` samples of technique `i`.
+    /// An empty `f64` batch that plans `counts[i]` samples of technique `i`
+    /// ([`Batch::with_plan`] for any float type).
     pub fn new(counts: [u32; N]) -> Self {
+        Self::with_plan(counts)
+    }
+}
+
+impl<const N: usize, F: Float> Batch<N, F> {
+    /// An empty batch that plans `counts[i]` samples of technique `i`.
+    pub fn with_plan(counts: [u32; N]) -> Self {
         Batch {
             planned: counts,
-            balance: [RunningMoments::new(); N],
-            equal_weights: [RunningMoments::new(); N],
+            balance: [RunningMoments::empty(); N],
+            equal_weights: [RunningMoments::empty(); N],
         }
     }
 
@@ -122,14 +131,14 @@ impl<const N: usize> Batch<N> {
     ///
     /// Bad input gets the errors of [`crate::SampleAllocator::record`], a sample
     /// beyond the plan [`Error::BatchFull`]; on error nothing changes.
-    pub fn record(&mut self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<(), Error> {
+    pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
         let next = self.with_sample(technique, f, pdfs)?;
         *self = next;
         Ok(())
     }
 
     /// The batch with one more sample, without changing `self`.
-    pub(crate) fn with_sample(&self, technique: usize, f: f64, pdfs: &[f64; N]) -> Result<Self, Error> {
+    pub(crate) fn with_sample(&self, technique: usize, f: F, pdfs: &[F; N]) -> Result<Self, Error> {
         let sample = check(technique, f, pdfs)?;
         let planned = self.planned.get(technique).copied().unwrap_or(0);
         if self.recorded(technique) >= u64::from(planned) {
@@ -139,10 +148,10 @@ impl<const N: usize> Batch<N> {
             .planned
             .iter()
             .zip(pdfs)
-            .fold(0.0, |s, (&n, p)| s + f64::from(n) * p);
+            .fold(F::ZERO, |s, (&n, &p)| s + F::from_u32(n) * p);
         // `N_i p_i > 0` is part of `weighted`, so it is positive; the ratio is
         // scaled by `N_i` so the balance estimate is a sum of per-technique means.
-        let balance_term = bounded(f64::from(planned) * (f / weighted))?;
+        let balance_term = bounded(F::from_u32(planned) * (f / weighted))?;
         let mut next = *self;
         if let (Some(b), Some(e)) = (next.balance.get_mut(technique), next.equal_weights.get_mut(technique)) {
             *b = b.pushed(balance_term)?;
@@ -153,7 +162,7 @@ impl<const N: usize> Batch<N> {
 
     /// The multi-sample balance heuristic estimate (eq. 12) of a complete batch,
     /// [`Error::BatchIncomplete`] otherwise.
-    pub fn balance(&self) -> Result<Estimate, Error> {
+    pub fn balance(&self) -> Result<Estimate<F>, Error> {
         if !self.is_complete() {
             return Err(Error::BatchIncomplete);
         }
@@ -162,7 +171,7 @@ impl<const N: usize> Batch<N> {
 
     /// The equal-weight estimate (eq. 19) from the samples recorded so far;
     /// [`Error::MissingTechnique`] if a technique has none.
-    pub fn equal_weights(&self) -> Result<Estimate, Error> {
+    pub fn equal_weights(&self) -> Result<Estimate<F>, Error> {
         if let Some(technique) = self.equal_weights.iter().position(|e| e.count() == 0) {
             return Err(Error::MissingTechnique { technique });
         }
@@ -171,13 +180,13 @@ impl<const N: usize> Batch<N> {
 }
 
 /// `Σ_i mean_i` with standard error `√(Σ_i s_i² / n_i)`, over non-empty strata.
-fn stratified<const N: usize>(strata: &[RunningMoments; N]) -> Result<Estimate, Error> {
-    let mut value = 0.0;
-    let mut variance = 0.0;
+fn stratified<const N: usize, F: Float>(strata: &[RunningMoments<F>; N]) -> Result<Estimate<F>, Error> {
+    let mut value = F::ZERO;
+    let mut variance = F::ZERO;
     let mut samples = 0u64;
     for s in strata.iter().filter(|s| s.count() > 0) {
         value += s.mean();
-        variance += s.variance().map_or(f64::INFINITY, |v| v / s.count() as f64);
+        variance += s.variance().map_or(F::INFINITY, |v| v / F::from_u64(s.count()));
         samples = samples.saturating_add(s.count());
     }
     if samples == 0 {
@@ -188,7 +197,7 @@ fn stratified<const N: usize>(strata: &[RunningMoments; N]) -> Result<Estimate, 
     }
     Ok(Estimate {
         value,
-        standard_error: libm::sqrt(variance),
+        standard_error: variance.sqrt(),
         samples,
     })
 }
@@ -213,20 +222,27 @@ fn stratified<const N: usize>(strata: &[RunningMoments; N]) -> Result<Estimate, 
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct RunningEstimate {
+pub struct RunningEstimate<F = f64> {
     samples: u64,
-    weighted_sum: f64,
-    weighted_variance: f64,
+    weighted_sum: F,
+    weighted_variance: F,
     batches: u64,
 }
 
 impl RunningEstimate {
-    /// No batch yet.
+    /// No `f64` batch yet ([`RunningEstimate::empty`] for any float type).
     pub const fn new() -> Self {
+        Self::empty()
+    }
+}
+
+impl<F: Float> RunningEstimate<F> {
+    /// No batch yet.
+    pub const fn empty() -> Self {
         RunningEstimate {
             samples: 0,
-            weighted_sum: 0.0,
-            weighted_variance: 0.0,
+            weighted_sum: F::ZERO,
+            weighted_variance: F::ZERO,
             batches: 0,
         }
     }
@@ -239,11 +255,11 @@ impl RunningEstimate {
     /// Adds one batch estimate. [`Error::InvalidEstimate`] for a non-finite
     /// value, a NaN or negative standard error, or no samples; [`Error::Overflow`]
     /// if a running sum would overflow. On error nothing changes.
-    pub fn add(&mut self, estimate: &Estimate) -> Result<(), Error> {
-        if !(estimate.value.is_finite() && estimate.standard_error >= 0.0 && estimate.samples > 0) {
+    pub fn add(&mut self, estimate: &Estimate<F>) -> Result<(), Error> {
+        if !(estimate.value.is_finite() && estimate.standard_error >= F::ZERO && estimate.samples > 0) {
             return Err(Error::InvalidEstimate);
         }
-        let n = estimate.samples as f64;
+        let n = F::from_u64(estimate.samples);
         let other = RunningEstimate {
             samples: estimate.samples,
             weighted_sum: n * estimate.value,
@@ -270,14 +286,14 @@ impl RunningEstimate {
     }
 
     /// The combined estimate, `None` before the first batch.
-    pub fn estimate(&self) -> Option<Estimate> {
+    pub fn estimate(&self) -> Option<Estimate<F>> {
         if self.samples == 0 {
             return None;
         }
-        let n = self.samples as f64;
+        let n = F::from_u64(self.samples);
         Some(Estimate {
             value: self.weighted_sum / n,
-            standard_error: libm::sqrt(self.weighted_variance) / n,
+            standard_error: self.weighted_variance.sqrt() / n,
             samples: self.samples,
         })
     }

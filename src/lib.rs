@@ -6,6 +6,8 @@
 //!
 //! `no_std`, no `alloc`, no `unsafe`, no panics: the technique count `N` is a
 //! const generic and all state is fixed-size, living wherever the caller puts it.
+//! Every type computes in `f64` by default and in `f32` on request
+//! (`SampleAllocator::<3, f32>`), for FPUs without double precision: see [`Float`].
 //!
 //! * [`SampleAllocator`] — the streaming state a sampling loop feeds one sample
 //!   at a time: it learns each technique's moments ([`TechniqueAccumulator`]),
@@ -70,6 +72,7 @@ mod budget;
 mod config;
 mod error;
 mod estimators;
+mod float;
 mod mixture;
 mod moments;
 mod rules;
@@ -83,6 +86,7 @@ pub use budget::{cost_budget, sample_budget, spent};
 pub use config::{Config, DEFAULT_FLOOR_MASS, DEFAULT_WARMUP};
 pub use error::Error;
 pub use estimators::{one_sample_balance, Batch, Estimate, RunningEstimate};
+pub use float::Float;
 pub use mixture::Mixture;
 pub use moments::TechniqueMoments;
 pub use rules::{allocate, Rule, MEQ_EFFICIENT_ITERATIONS};

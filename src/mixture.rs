@@ -2,6 +2,7 @@
 //! and every selection or budget consumes.
 
 use crate::error::Error;
+use crate::float::Float;
 
 /// Mixture weights `α_i ≥ 0` with `Σ α_i = 1` (within a few ulps), all finite.
 ///
@@ -18,18 +19,25 @@ use crate::error::Error;
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Mixture<const N: usize> {
-    alpha: [f64; N],
+pub struct Mixture<const N: usize, F: Float = f64> {
+    alpha: [F; N],
 }
 
 impl<const N: usize> Mixture<N> {
+    /// Equal `f64` weights `1/N` ([`Mixture::uniform`] for any float type).
+    pub fn equal() -> Self {
+        Self::uniform()
+    }
+}
+
+impl<const N: usize, F: Float> Mixture<N, F> {
     const NONEMPTY: () = assert!(N > 0, "a mixture needs at least one technique");
 
     /// Equal weights `1/N`.
-    pub fn equal() -> Self {
+    pub fn uniform() -> Self {
         let () = Self::NONEMPTY;
         Mixture {
-            alpha: [1.0 / N as f64; N],
+            alpha: [F::ONE / F::from_usize(N); N],
         }
     }
 
@@ -37,38 +45,38 @@ impl<const N: usize> Mixture<N> {
     ///
     /// Weights are first divided by their maximum, so that no sum overflows
     /// however large they are.
-    pub fn from_weights(weights: [f64; N]) -> Result<Self, Error> {
+    pub fn from_weights(weights: [F; N]) -> Result<Self, Error> {
         let () = Self::NONEMPTY;
-        if weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
+        if weights.iter().any(|w| !(w.is_finite() && *w >= F::ZERO)) {
             return Err(Error::InvalidMixture);
         }
         normalise(weights).ok_or(Error::InvalidMixture)
     }
 
     /// The weights.
-    pub const fn as_array(&self) -> &[f64; N] {
+    pub const fn as_array(&self) -> &[F; N] {
         &self.alpha
     }
 
     /// The weight of one technique, `None` out of range.
-    pub fn get(&self, technique: usize) -> Option<f64> {
+    pub fn get(&self, technique: usize) -> Option<F> {
         self.alpha.get(technique).copied()
     }
 
     /// The mixture density `q_α(x) = Σ α_k p_k(x)`, summed in index order.
-    pub fn density(&self, pdfs: &[f64; N]) -> f64 {
-        self.alpha.iter().zip(pdfs).fold(0.0, |q, (a, p)| q + a * p)
+    pub fn density(&self, pdfs: &[F; N]) -> F {
+        self.alpha.iter().zip(pdfs).fold(F::ZERO, |q, (&a, &p)| q + a * p)
     }
 
     /// The defensive mixture `α_min + (1 − N α_min) · α`: every weight is at
     /// least `floor`. [`Error::InvalidFloor`] unless `0 ≤ floor` and `N · floor ≤ 1`.
-    pub fn with_floor(&self, floor: f64) -> Result<Self, Error> {
-        let spare = spare_mass::<N>(floor)?;
+    pub fn with_floor(&self, floor: F) -> Result<Self, Error> {
+        let spare = spare_mass::<N, F>(floor)?;
         Ok(self.floored(floor, spare))
     }
 
     /// [`Mixture::with_floor`] for a floor already checked, `spare = 1 − N · floor`.
-    pub(crate) fn floored(&self, floor: f64, spare: f64) -> Self {
+    pub(crate) fn floored(&self, floor: F, spare: F) -> Self {
         Mixture {
             alpha: self.alpha.map(|a| floor + spare * a),
         }
@@ -76,10 +84,10 @@ impl<const N: usize> Mixture<N> {
 }
 
 /// `1 − N · floor`, the mass the rule distributes above the floor.
-pub(crate) fn spare_mass<const N: usize>(floor: f64) -> Result<f64, Error> {
-    let reserved = N as f64 * floor;
-    if floor >= 0.0 && reserved <= 1.0 {
-        Ok(1.0 - reserved)
+pub(crate) fn spare_mass<const N: usize, F: Float>(floor: F) -> Result<F, Error> {
+    let reserved = F::from_usize(N) * floor;
+    if floor >= F::ZERO && reserved <= F::ONE {
+        Ok(F::ONE - reserved)
     } else {
         Err(Error::InvalidFloor)
     }
@@ -89,20 +97,20 @@ pub(crate) fn spare_mass<const N: usize>(floor: f64) -> Result<f64, Error> {
 ///
 /// Infinite weights share all the mass equally; otherwise weights are scaled by
 /// their maximum before summing. `None` when every weight is zero.
-pub(crate) fn normalise<const N: usize>(weights: [f64; N]) -> Option<Mixture<N>> {
+pub(crate) fn normalise<const N: usize, F: Float>(weights: [F; N]) -> Option<Mixture<N, F>> {
     let infinite = weights.iter().filter(|w| w.is_infinite()).count();
     if infinite > 0 {
-        let share = 1.0 / infinite as f64;
+        let share = F::ONE / F::from_usize(infinite);
         return Some(Mixture {
-            alpha: weights.map(|w| if w.is_infinite() { share } else { 0.0 }),
+            alpha: weights.map(|w| if w.is_infinite() { share } else { F::ZERO }),
         });
     }
-    let max = weights.iter().fold(0.0_f64, |m, &w| m.max(w));
-    if max <= 0.0 {
+    let max = weights.iter().fold(F::ZERO, |m, &w| m.max(w));
+    if max <= F::ZERO {
         return None;
     }
     let scaled = weights.map(|w| w / max);
-    let total = scaled.iter().fold(0.0, |s, w| s + w);
+    let total = scaled.iter().fold(F::ZERO, |s, &w| s + w);
     Some(Mixture {
         alpha: scaled.map(|w| w / total),
     })

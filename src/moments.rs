@@ -18,17 +18,17 @@
 /// `mu_eq` and `mu` must be `≥ 0`; `+∞` is allowed and means what its limit
 /// means (an infinite second moment gives zero weight under `1/m²`).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct TechniqueMoments {
+pub struct TechniqueMoments<F = f64> {
     /// `μ_i,eq`, the mean of `f/S` under `p_i`.
-    pub mu_eq: f64,
+    pub mu_eq: F,
     /// `σ_i,eq`, the standard deviation of `f/S` under `p_i`.
-    pub sigma_eq: f64,
+    pub sigma_eq: F,
     /// `M_i,eq`, the root mean square of `f/S` under `p_i`.
-    pub m_eq: f64,
+    pub m_eq: F,
     /// `μ_i`, the mean of `f/p_i` under `p_i`.
-    pub mu: f64,
+    pub mu: F,
     /// `m²_i`, the mean of `(f/p_i)²` under `p_i`.
-    pub second_moment: f64,
+    pub second_moment: F,
     /// `v_i`, the variance of `f/p_i` under `p_i`.
-    pub variance: f64,
+    pub variance: F,
 }

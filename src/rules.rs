@@ -1,6 +1,7 @@
 //! The allocation rules of SPEC §3 as pure functions: moments and costs in, `α` out.
 
 use crate::error::Error;
+use crate::float::Float;
 use crate::mixture::{normalise, spare_mass, Mixture};
 use crate::moments::TechniqueMoments;
 
@@ -80,18 +81,18 @@ pub const MEQ_EFFICIENT_ITERATIONS: usize = 64;
 /// assert_eq!(alpha.as_array(), &[0.25, 0.75]);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-pub fn allocate<const N: usize>(
+pub fn allocate<const N: usize, F: Float>(
     rule: Rule,
-    moments: &[TechniqueMoments; N],
-    costs: &[f64; N],
-    floor: f64,
-) -> Result<Mixture<N>, Error> {
-    let spare = spare_mass::<N>(floor)?;
+    moments: &[TechniqueMoments<F>; N],
+    costs: &[F; N],
+    floor: F,
+) -> Result<Mixture<N, F>, Error> {
+    let spare = spare_mass::<N, F>(floor)?;
     check_costs(costs)?;
     let weights = match rule {
         Rule::MEqEfficient => meq_efficient(moments, costs)?,
         _ => {
-            let mut weights = [0.0; N];
+            let mut weights = [F::ZERO; N];
             for (technique, (w, (m, &c))) in weights.iter_mut().zip(moments.iter().zip(costs)).enumerate() {
                 *w = raw_weight(rule, m, c).ok_or(Error::InvalidMoments { technique })?;
             }
@@ -102,33 +103,33 @@ pub fn allocate<const N: usize>(
 }
 
 /// Fails unless every cost is finite and positive.
-pub(crate) fn check_costs<const N: usize>(costs: &[f64; N]) -> Result<(), Error> {
-    match costs.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
+pub(crate) fn check_costs<const N: usize, F: Float>(costs: &[F; N]) -> Result<(), Error> {
+    match costs.iter().position(|c| !(c.is_finite() && *c > F::ZERO)) {
         Some(technique) => Err(Error::InvalidCost { technique }),
         None => Ok(()),
     }
 }
 
-fn non_negative(x: f64) -> Option<f64> {
-    (x >= 0.0).then_some(x)
+fn non_negative<F: Float>(x: F) -> Option<F> {
+    (x >= F::ZERO).then_some(x)
 }
 
 /// `1 / (c x)`, with `1/0 = +∞` and `1/∞ = 0`.
-fn reciprocal(c: f64, x: f64) -> f64 {
-    if x == 0.0 {
-        f64::INFINITY
+fn reciprocal<F: Float>(c: F, x: F) -> F {
+    if x == F::ZERO {
+        F::INFINITY
     } else {
-        1.0 / (c * x)
+        F::ONE / (c * x)
     }
 }
 
 /// The raw weight of a closed-form rule; `None` for an invalid moment.
-fn raw_weight(rule: Rule, m: &TechniqueMoments, cost: f64) -> Option<f64> {
+fn raw_weight<F: Float>(rule: Rule, m: &TechniqueMoments<F>, cost: F) -> Option<F> {
     Some(match rule {
-        Rule::Equal => 1.0,
+        Rule::Equal => F::ONE,
         Rule::InverseVariance => reciprocal(cost, non_negative(m.variance)?),
-        Rule::SigmaEq => non_negative(m.sigma_eq)? / libm::sqrt(cost),
-        Rule::MEq | Rule::MEqEfficient => non_negative(m.m_eq)? / libm::sqrt(cost),
+        Rule::SigmaEq => non_negative(m.sigma_eq)? / cost.sqrt(),
+        Rule::MEq | Rule::MEqEfficient => non_negative(m.m_eq)? / cost.sqrt(),
         Rule::InverseSecondMoment => reciprocal(cost, non_negative(m.second_moment)?),
     })
 }
@@ -138,8 +139,11 @@ fn raw_weight(rule: Rule, m: &TechniqueMoments, cost: f64) -> Option<f64> {
 /// `√C_T` is common to every technique and cancels in the normalisation, so it
 /// is left out. `M` and `μ` are divided by `max M` first: the fixed point is
 /// invariant to scaling `f`, and the scaled values cannot overflow.
-fn meq_efficient<const N: usize>(moments: &[TechniqueMoments; N], costs: &[f64; N]) -> Result<Mixture<N>, Error> {
-    let mut start = [0.0; N];
+fn meq_efficient<const N: usize, F: Float>(
+    moments: &[TechniqueMoments<F>; N],
+    costs: &[F; N],
+) -> Result<Mixture<N, F>, Error> {
+    let mut start = [F::ZERO; N];
     for (technique, (w, (m, &c))) in start.iter_mut().zip(moments.iter().zip(costs)).enumerate() {
         if !m.mu_eq.is_finite() {
             return Err(Error::InvalidMoments { technique });
@@ -147,26 +151,30 @@ fn meq_efficient<const N: usize>(moments: &[TechniqueMoments; N], costs: &[f64; 
         *w = raw_weight(Rule::MEq, m, c).ok_or(Error::InvalidMoments { technique })?;
     }
     let mut alpha = normalise(start).ok_or(Error::NoInformation)?;
-    let scale = moments.iter().fold(0.0_f64, |s, m| s.max(m.m_eq));
+    let scale = moments.iter().fold(F::ZERO, |s, m| s.max(m.m_eq));
     if !scale.is_finite() {
         // An infinite M_eq takes all the mass already; there is nothing to iterate.
         return Ok(alpha);
     }
     let m_eq = moments.map(|m| m.m_eq / scale);
-    let mu = moments.iter().fold(0.0, |s, m| s + m.mu_eq / scale);
+    let mu = moments.iter().fold(F::ZERO, |s, m| s + m.mu_eq / scale);
     let mu_sq = mu * mu;
     for _ in 0..MEQ_EFFICIENT_ITERATIONS {
         let a = alpha.as_array();
-        let total_cost = a.iter().zip(costs).fold(0.0, |s, (a, c)| s + a * c);
+        let total_cost = a.iter().zip(costs).fold(F::ZERO, |s, (&a, &c)| s + a * c);
         let spread = m_eq
             .iter()
             .zip(a)
-            .fold(0.0, |s, (m, &a)| if a > 0.0 { s + m * m / a } else { s });
-        let variance = (spread - mu_sq).max(0.0);
-        let mut weights = [0.0; N];
-        for (w, (m, c)) in weights.iter_mut().zip(m_eq.iter().zip(costs)) {
-            let denominator = libm::sqrt(c * variance + total_cost * mu_sq);
-            *w = if denominator > 0.0 { m / denominator } else { 0.0 };
+            .fold(F::ZERO, |s, (&m, &a)| if a > F::ZERO { s + m * m / a } else { s });
+        let variance = (spread - mu_sq).max(F::ZERO);
+        let mut weights = [F::ZERO; N];
+        for (w, (&m, &c)) in weights.iter_mut().zip(m_eq.iter().zip(costs)) {
+            let denominator = (c * variance + total_cost * mu_sq).sqrt();
+            *w = if denominator > F::ZERO {
+                m / denominator
+            } else {
+                F::ZERO
+            };
         }
         if weights.iter().any(|w| !w.is_finite()) {
             break;

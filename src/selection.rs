@@ -1,5 +1,6 @@
 //! One-sample selection: which technique draws the next sample (SPEC §5).
 
+use crate::float::Float;
 use crate::mixture::Mixture;
 
 /// The technique for a uniform number `u ∈ [0, 1)`: the smallest `i` with
@@ -18,11 +19,11 @@ use crate::mixture::Mixture;
 /// assert_eq!(select(&m, 1.0), 2);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-pub fn select<const N: usize>(mixture: &Mixture<N>, u: f64) -> usize {
-    let mut cumulative = 0.0;
+pub fn select<const N: usize, F: Float>(mixture: &Mixture<N, F>, u: F) -> usize {
+    let mut cumulative = F::ZERO;
     let mut last_positive = 0;
     for (i, &a) in mixture.as_array().iter().enumerate() {
-        if a > 0.0 {
+        if a > F::ZERO {
             cumulative += a;
             last_positive = i;
             if u < cumulative || u.is_nan() {
@@ -34,15 +35,15 @@ pub fn select<const N: usize>(mixture: &Mixture<N>, u: f64) -> usize {
 }
 
 /// The technique for the next number of `rng`: [`select`] with `u` made of the
-/// top 53 bits of one `next_u64`, so `u = k / 2^53` for a uniform `k`.
+/// top bits of one `next_u64` ([`Float::unit_interval`]): for `f64`, the top 53,
+/// so `u = k / 2^53` for a uniform `k`; for `f32`, the top 24.
 ///
 /// Any [`rand_core::Rng`] works (`RngCore` in `rand_core` before 0.10).
-pub fn select_rng<const N: usize, R: rand_core::Rng + ?Sized>(mixture: &Mixture<N>, rng: &mut R) -> usize {
-    select(mixture, unit_interval(rng.next_u64()))
+pub fn select_rng<const N: usize, F: Float, R: rand_core::Rng + ?Sized>(mixture: &Mixture<N, F>, rng: &mut R) -> usize {
+    select(mixture, F::unit_interval(rng.next_u64()))
 }
 
 /// `u ∈ [0, 1)` from the top 53 bits of `bits`: exactly `(bits >> 11) / 2^53`.
 pub fn unit_interval(bits: u64) -> f64 {
-    const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
-    (bits >> 11) as f64 * SCALE
+    <f64 as Float>::unit_interval(bits)
 }

@@ -1,5 +1,6 @@
 //! A deterministic technique sequence that needs no random numbers (SPEC §5).
 
+use crate::float::Float;
 use crate::mixture::Mixture;
 
 /// An endless sequence of techniques whose prefix counts track `α t`: after `t`
@@ -21,15 +22,15 @@ use crate::mixture::Mixture;
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TechniqueSequence<const N: usize> {
-    mixture: Mixture<N>,
+pub struct TechniqueSequence<const N: usize, F: Float = f64> {
+    mixture: Mixture<N, F>,
     counts: [u64; N],
     steps: u64,
 }
 
-impl<const N: usize> TechniqueSequence<N> {
+impl<const N: usize, F: Float> TechniqueSequence<N, F> {
     /// A sequence for `mixture`, starting at step 0.
-    pub fn new(mixture: Mixture<N>) -> Self {
+    pub fn new(mixture: Mixture<N, F>) -> Self {
         TechniqueSequence {
             mixture,
             counts: [0; N],
@@ -38,7 +39,7 @@ impl<const N: usize> TechniqueSequence<N> {
     }
 
     /// The mixture the sequence follows.
-    pub const fn mixture(&self) -> &Mixture<N> {
+    pub const fn mixture(&self) -> &Mixture<N, F> {
         &self.mixture
     }
 
@@ -54,26 +55,26 @@ impl<const N: usize> TechniqueSequence<N> {
 
     /// Follow a new mixture from now on, starting again from step 0 (the bound
     /// is relative to the mixture in force since the last restart).
-    pub fn restart(&mut self, mixture: Mixture<N>) {
+    pub fn restart(&mut self, mixture: Mixture<N, F>) {
         *self = Self::new(mixture);
     }
 
     /// The next technique.
     pub fn next_technique(&mut self) -> usize {
-        let horizon = self.steps.saturating_add(1) as f64;
+        let horizon = F::from_u64(self.steps.saturating_add(1));
         let alpha = self.mixture.as_array();
-        let mut best: Option<(usize, f64)> = None;
-        let mut fallback: Option<(usize, f64)> = None;
+        let mut best: Option<(usize, F)> = None;
+        let mut fallback: Option<(usize, F)> = None;
         for (i, (&a, &n)) in alpha.iter().zip(&self.counts).enumerate() {
-            if a <= 0.0 {
+            if a <= F::ZERO {
                 continue;
             }
-            let deadline = (n as f64 + 1.0) / a;
-            let earlier = |slot: &Option<(usize, f64)>| slot.is_none_or(|(_, d)| deadline < d);
+            let deadline = (F::from_u64(n) + F::ONE) / a;
+            let earlier = |slot: &Option<(usize, F)>| slot.is_none_or(|(_, d)| deadline < d);
             if earlier(&fallback) {
                 fallback = Some((i, deadline));
             }
-            if (n as f64) < a * horizon && earlier(&best) {
+            if F::from_u64(n) < a * horizon && earlier(&best) {
                 best = Some((i, deadline));
             }
         }
@@ -88,7 +89,7 @@ impl<const N: usize> TechniqueSequence<N> {
     }
 }
 
-impl<const N: usize> Iterator for TechniqueSequence<N> {
+impl<const N: usize, F: Float> Iterator for TechniqueSequence<N, F> {
     type Item = usize;
 
     fn next(&mut self) -> Option<usize> {

@@ -57,6 +57,7 @@ fn assert_close(got: f64, want: f64, what: &str) {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)] // i indexes rows of the table and the pdfs alike
 fn quadrature_reproduces_the_spec_moments() {
     let s = |x: f64| spec::pdfs(x).iter().sum::<f64>();
     for ex in Example::ALL {

@@ -339,6 +339,7 @@ pub fn v1_one_sample(example: Example, alpha: &[f64; 3]) -> f64 {
 }
 
 /// Exact multi-sample balance variance `V1 = ∫ f²/q_α − Σ μ_i²/α_i` (eq. 13), by quadrature.
+#[allow(clippy::needless_range_loop)] // i indexes alpha and the pdfs alike
 pub fn v1_multi_balance(example: Example, alpha: &[f64; 3]) -> f64 {
     let q = |x: f64| pdfs(x).iter().zip(alpha).map(|(p, a)| p * a).sum::<f64>();
     let second = integrate_domain(|x| example.f(x).powi(2) / q(x));

@@ -1,0 +1,214 @@
+//! The float types the crate computes in: `f64` (the default) and `f32`.
+
+use core::fmt::Debug;
+use core::hash::Hash;
+use core::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+/// A float type the crate's state and functions compute in: implemented for
+/// `f64` (the default of every generic type) and `f32` (for FPUs without
+/// double precision, such as the Cortex-M4F), and sealed.
+///
+/// Only `+ − × ÷`, comparisons and the correctly rounded `sqrt` and `floor` of
+/// [`libm`] are used, so results are the same bits on every target.
+///
+/// ```
+/// use misalloc::{Config, Rule, SampleAllocator};
+/// let mut mis = SampleAllocator::<2, f32>::new(Config::new(Rule::MEq))?;
+/// mis.record(0, 1.0, &[1.0, 0.5])?;
+/// assert_eq!(core::mem::size_of_val(mis.alpha()), 8);
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+pub trait Float:
+    sealed::Sealed
+    + Copy
+    + Debug
+    + Default
+    + PartialEq
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + Send
+    + Sync
+    + 'static
+{
+    /// The sample count of an accumulator: `u64` for `f64`, `u32` for `f32`
+    /// (an `f32` state counts at most `2^32 − 1` samples per stream, then
+    /// refuses more with [`crate::Error::Overflow`]). Public getters return `u64`.
+    type Count: Copy + Debug + Default + PartialEq + Eq + Hash + Into<u64> + TryFrom<u64> + Send + Sync + 'static;
+
+    /// `0`.
+    const ZERO: Self;
+    /// `1`.
+    const ONE: Self;
+    /// `+∞`.
+    const INFINITY: Self;
+    /// The largest finite value.
+    const MAX: Self;
+    /// The largest magnitude a streamed value may have: `2^510` for `f64`,
+    /// `2^62` for `f32`, so that its square (and the square of a difference of
+    /// two such values) stays far below [`Float::MAX`].
+    const MAX_ABS: Self;
+    /// A count of zero.
+    const NO_COUNT: Self::Count;
+
+    /// The correctly rounded square root ([`libm::sqrt`], [`libm::sqrtf`]).
+    fn sqrt(self) -> Self;
+    /// The largest integer not above `self` ([`libm::floor`], [`libm::floorf`]).
+    fn floor(self) -> Self;
+    /// The magnitude.
+    fn abs(self) -> Self;
+    /// The larger of two values; a NaN argument loses.
+    fn max(self, other: Self) -> Self;
+    /// Neither infinite nor NaN.
+    fn is_finite(self) -> bool;
+    /// NaN.
+    fn is_nan(self) -> bool;
+    /// `±∞`.
+    fn is_infinite(self) -> bool;
+    /// `n as Self` (rounded to nearest).
+    fn from_u64(n: u64) -> Self;
+    /// `n as Self` (exact for `f64`, rounded to nearest for `f32`).
+    fn from_u32(n: u32) -> Self;
+    /// `n as Self` (rounded to nearest).
+    fn from_usize(n: usize) -> Self;
+    /// `x as Self` (exact for `f64`, rounded to nearest for `f32`).
+    fn from_f64(x: f64) -> Self;
+    /// `self as u32`: truncated, saturating, NaN to 0.
+    fn to_u32(self) -> u32;
+    /// `u ∈ [0, 1)` from the top bits of `bits`: `(bits >> 11) / 2^53` for
+    /// `f64` (as [`crate::unit_interval`]), `(bits >> 40) / 2^24` for `f32`.
+    fn unit_interval(bits: u64) -> Self;
+}
+
+impl Float for f64 {
+    type Count = u64;
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const INFINITY: Self = f64::INFINITY;
+    const MAX: Self = f64::MAX;
+    /// `2^510`.
+    const MAX_ABS: Self = 3.351_951_982_485_649_3e153;
+    const NO_COUNT: u64 = 0;
+
+    fn sqrt(self) -> Self {
+        libm::sqrt(self)
+    }
+    fn floor(self) -> Self {
+        libm::floor(self)
+    }
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    fn max(self, other: Self) -> Self {
+        f64::max(self, other)
+    }
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
+    fn is_nan(self) -> bool {
+        f64::is_nan(self)
+    }
+    fn is_infinite(self) -> bool {
+        f64::is_infinite(self)
+    }
+    fn from_u64(n: u64) -> Self {
+        n as f64
+    }
+    fn from_u32(n: u32) -> Self {
+        f64::from(n)
+    }
+    fn from_usize(n: usize) -> Self {
+        n as f64
+    }
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+    fn to_u32(self) -> u32 {
+        self as u32
+    }
+    fn unit_interval(bits: u64) -> Self {
+        const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
+        (bits >> 11) as f64 * SCALE
+    }
+}
+
+impl Float for f32 {
+    type Count = u32;
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const INFINITY: Self = f32::INFINITY;
+    const MAX: Self = f32::MAX;
+    /// `2^62`.
+    const MAX_ABS: Self = 4.611_686e18;
+    const NO_COUNT: u32 = 0;
+
+    fn sqrt(self) -> Self {
+        libm::sqrtf(self)
+    }
+    fn floor(self) -> Self {
+        libm::floorf(self)
+    }
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+    fn max(self, other: Self) -> Self {
+        f32::max(self, other)
+    }
+    fn is_finite(self) -> bool {
+        f32::is_finite(self)
+    }
+    fn is_nan(self) -> bool {
+        f32::is_nan(self)
+    }
+    fn is_infinite(self) -> bool {
+        f32::is_infinite(self)
+    }
+    fn from_u64(n: u64) -> Self {
+        n as f32
+    }
+    fn from_u32(n: u32) -> Self {
+        n as f32
+    }
+    fn from_usize(n: usize) -> Self {
+        n as f32
+    }
+    fn from_f64(x: f64) -> Self {
+        x as f32
+    }
+    fn to_u32(self) -> u32 {
+        self as u32
+    }
+    fn unit_interval(bits: u64) -> Self {
+        const SCALE: f32 = 1.0 / (1u32 << 24) as f32;
+        (bits >> 40) as f32 * SCALE
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Float;
+
+    #[test]
+    fn max_abs_is_the_documented_power_of_two() {
+        assert_eq!(<f64 as Float>::MAX_ABS, libm::ldexp(1.0, 510));
+        assert_eq!(<f32 as Float>::MAX_ABS, libm::ldexpf(1.0, 62));
+        assert!((<f32 as Float>::MAX_ABS * 2.0).powi(2).is_finite());
+    }
+
+    #[test]
+    fn unit_interval_stays_below_one() {
+        assert_eq!(<f32 as Float>::unit_interval(u64::MAX), 1.0 - f32::EPSILON / 2.0);
+        assert_eq!(<f64 as Float>::unit_interval(u64::MAX), 1.0 - f64::EPSILON / 2.0);
+        assert_eq!(<f64 as Float>::unit_interval(1 << 11), libm::ldexp(1.0, -53));
+    }
+}
