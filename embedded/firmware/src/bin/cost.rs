@@ -1,0 +1,216 @@
+//! Instructions per operation on the Cortex-M4F, for N = 3, f32 and f64.
+//!
+//! Run under QEMU with `-icount shift=0`: every guest instruction then advances
+//! the virtual clock by exactly 1 ns, so the SysTick (clocked by the 25 MHz
+//! system clock of mps2-an386) ticks once per 40 instructions. The ratio is not
+//! assumed: it is calibrated against a loop of a known instruction count. Each
+//! operation is timed over many repetitions, less an identical loop without the
+//! operation (the loop and input overhead), so the figure is the instructions
+//! the operation itself executes. Instructions, not cycles: QEMU does not model
+//! the M4's pipeline, wait states or the FPU's latencies.
+#![no_std]
+#![no_main]
+
+use core::fmt::Write;
+use core::hint::black_box;
+
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::SYST;
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hio};
+use misalloc::{Config, Rule, SampleAllocator};
+use rand_core::{Rng, SeedableRng};
+use rand_xorshift::XorShiftRng;
+use scenario::{Example1, Real, COSTS};
+
+/// Distinct precomputed samples, cycled through.
+const POOL: usize = 256;
+/// Repetitions of `record` and the other cheap operations.
+const REPS: u32 = 4096;
+/// Repetitions of `update`.
+const UPDATE_REPS: u32 = 64;
+
+struct Clock {
+    /// Owned, so that nothing else reconfigures it.
+    _syst: SYST,
+    instructions_per_tick: f64,
+}
+
+impl Clock {
+    fn now(&self) -> u32 {
+        SYST::get_current()
+    }
+
+    /// Ticks since `start` (the counter counts down; one wrap at most).
+    fn since(&self, start: u32) -> u32 {
+        start.wrapping_sub(self.now()) & 0x00FF_FFFF
+    }
+
+    fn new(mut syst: SYST) -> Self {
+        syst.set_clock_source(SystClkSource::Core);
+        syst.set_reload(0x00FF_FFFF);
+        syst.clear_current();
+        syst.enable_counter();
+        let mut clock = Clock {
+            _syst: syst,
+            instructions_per_tick: 1.0,
+        };
+        // `subs; bne` per iteration: exactly 2 instructions each.
+        let iterations: u32 = 1_000_000;
+        let start = clock.now();
+        unsafe {
+            core::arch::asm!("1:", "subs {0}, #1", "bne 1b", inout(reg) iterations => _, options(nomem, nostack));
+        }
+        let ticks = clock.since(start);
+        clock.instructions_per_tick = 2.0 * f64::from(iterations) / f64::from(ticks.max(1));
+        clock
+    }
+
+    /// Instructions per repetition of `op`, less those of `baseline`.
+    fn per_op(&self, reps: u32, mut op: impl FnMut(u32), mut baseline: impl FnMut(u32)) -> f64 {
+        let start = self.now();
+        for j in 0..reps {
+            baseline(j);
+        }
+        let base = self.since(start);
+        let start = self.now();
+        for j in 0..reps {
+            op(j);
+        }
+        let full = self.since(start);
+        (f64::from(full) - f64::from(base)) * self.instructions_per_tick / f64::from(reps)
+    }
+}
+
+struct Sample<F> {
+    technique: usize,
+    f: F,
+    pdfs: [F; 3],
+}
+
+fn pool<F: Real>() -> [Sample<F>; POOL] {
+    let example = Example1::<F>::new();
+    let mut rng = XorShiftRng::seed_from_u64(7);
+    core::array::from_fn(|j| {
+        let technique = j % 3;
+        let x = example.sample(technique, F::unit_interval(rng.next_u64()));
+        Sample {
+            technique,
+            f: example.f(x),
+            pdfs: example.pdfs(x),
+        }
+    })
+}
+
+fn measure<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
+    let samples = pool::<F>();
+    let get = |j: u32| &samples[j as usize % POOL];
+    let config = |rule| Config::new(rule).costs(COSTS.map(F::from_f64)).floor(F::from_f64(0.01));
+    let Ok(mut mis) = SampleAllocator::<3, F>::new(config(Rule::MEq)) else {
+        return out.write_str("config error\n");
+    };
+    // Warm the state so that record takes its usual path.
+    for j in 0..REPS {
+        let s = get(j);
+        let _ = mis.record(s.technique, s.f, &s.pdfs);
+    }
+    let touch = |j: u32| {
+        let s = get(j);
+        black_box((s.technique, s.f, &s.pdfs));
+    };
+    let record = clock.per_op(
+        REPS,
+        |j| {
+            let s = get(j);
+            let _ = black_box(mis.record(black_box(s.technique), black_box(s.f), black_box(&s.pdfs)));
+        },
+        touch,
+    );
+    writeln!(out, "{} record: {:.0} instructions", F::NAME, record)?;
+    let mut learner = mis;
+    let learn = clock.per_op(
+        REPS,
+        |j| {
+            let s = get(j);
+            let _ = black_box(learner.learn(black_box(s.technique), black_box(s.f), black_box(&s.pdfs)));
+        },
+        touch,
+    );
+    writeln!(out, "{} learn: {:.0} instructions", F::NAME, learn)?;
+    let mut rng = XorShiftRng::seed_from_u64(9);
+    let mut rng2 = XorShiftRng::seed_from_u64(9);
+    let select = clock.per_op(
+        REPS,
+        |_| {
+            black_box(mis.select_rng(&mut rng));
+        },
+        |_| {
+            black_box(rng2.next_u64());
+        },
+    );
+    writeln!(out, "{} select_rng: {:.0} instructions", F::NAME, select)?;
+    for rule in Rule::ALL {
+        let Ok(mut state) = SampleAllocator::<3, F>::new(config(rule)) else {
+            return out.write_str("config error\n");
+        };
+        for j in 0..REPS {
+            let s = get(j);
+            let _ = state.record(s.technique, s.f, &s.pdfs);
+        }
+        let mut baseline = state;
+        let update = clock.per_op(
+            UPDATE_REPS,
+            |_| {
+                black_box(black_box(&mut state).update());
+            },
+            |_| {
+                black_box(black_box(&mut baseline).is_frozen());
+            },
+        );
+        writeln!(out, "{} update {:?}: {:.0} instructions", F::NAME, rule, update)?;
+    }
+    let mut batch = mis.plan_batch(u32::MAX, 0);
+    let record_batch = clock.per_op(
+        REPS,
+        |j| {
+            let s = get(j);
+            let _ = black_box(mis.record_batch(&mut batch, black_box(s.technique), black_box(s.f), black_box(&s.pdfs)));
+        },
+        touch,
+    );
+    writeln!(out, "{} record_batch: {:.0} instructions", F::NAME, record_batch)?;
+    Ok(())
+}
+
+#[entry]
+fn main() -> ! {
+    let ok = match (cortex_m::Peripherals::take(), hio::hstdout()) {
+        (Some(p), Ok(mut out)) => {
+            let clock = Clock::new(p.SYST);
+            writeln!(
+                out,
+                "# calibration: {:.3} instructions per SysTick tick",
+                clock.instructions_per_tick
+            )
+            .is_ok()
+                && measure::<_, f32>(&mut out, &clock).is_ok()
+                && measure::<_, f64>(&mut out, &clock).is_ok()
+        }
+        _ => false,
+    };
+    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    if let Ok(mut out) = hio::hstderr() {
+        let _ = writeln!(out, "panic: {info}");
+    }
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}

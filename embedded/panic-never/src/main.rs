@@ -1,0 +1,228 @@
+//! The panic-free proof: calls misalloc's public API, for `f32` and `f64`
+//! (features `f32`, `f64`), with inputs the optimiser cannot see
+//! (`core::hint::black_box`), in a release build with fat LTO and
+//! `panic = "abort"`. The panic handler calls a function that exists nowhere,
+//! so the link fails if any panicking branch survives optimisation.
+//!
+//! With neither feature the binary is the footprint baseline: the same runtime
+//! and the same opaque inputs, without the crate. `run.sh` takes the
+//! difference of `.text` sizes as the code size of the API.
+//!
+//! Feature `deliberate-panic` adds an out-of-bounds index; the link must fail.
+#![no_std]
+#![no_main]
+
+use core::hint::black_box;
+
+use cortex_m_rt::entry;
+
+/// A tiny xorshift generator for `select_rng`.
+struct Xorshift(u64);
+
+impl rand_core::TryRng for Xorshift {
+    type Error = core::convert::Infallible;
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        self.try_next_u64().map(|x| (x >> 32) as u32)
+    }
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        Ok(self.0)
+    }
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+        for b in dst {
+            *b = self.0 as u8;
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(any(feature = "f32", feature = "f64"))]
+mod api {
+    use core::hint::black_box;
+
+    use misalloc::{
+        allocate, cost_budget, one_sample_balance, sample_budget, select, select_rng, spent, Batch, Config, Estimate,
+        Float, Mixture, Rule, RunningEstimate, RunningMoments, SampleAllocator, TechniqueAccumulator,
+        TechniqueSequence,
+    };
+
+    use super::Xorshift;
+
+    fn f<F: Float>(x: f64) -> F {
+        black_box(F::from_f64(x))
+    }
+
+    /// Runs `call` out of line, so that the API code it inlines is a function
+    /// of its own (`panic_never::api::keep::<..>`), not part of `exercise`;
+    /// the result goes to `black_box`.
+    #[inline(never)]
+    fn keep<R>(call: impl FnOnce() -> R) {
+        black_box(call());
+    }
+
+    /// [`keep`] for a call whose result the probe goes on using.
+    #[inline(never)]
+    fn make<R>(call: impl FnOnce() -> R) -> R {
+        black_box(call())
+    }
+
+    fn pdfs<F: Float>() -> [F; 3] {
+        black_box([f(0.3), f(0.5), f(0.2)])
+    }
+
+    /// The one `f64`-only function.
+    #[cfg(feature = "f64")]
+    #[inline(never)]
+    pub fn f64_only() {
+        keep(|| misalloc::unit_interval(black_box(12345)));
+    }
+
+    /// Every public function and method, opaque inputs, results kept.
+    #[inline(never)]
+    pub fn exercise<F: Float>() {
+        let technique = black_box(1usize);
+        let rule = black_box(Rule::MEq);
+
+        // Config and the allocator's hot path.
+        let config = make(|| {
+            Config::<3, F>::new(rule)
+                .costs(black_box([f(1.0), f(6.24), f(3.28)]))
+                .floor(f(0.01))
+                .warmup(black_box(4))
+                .rule(rule)
+        });
+        keep(|| config.validate().is_ok());
+        keep(|| {
+            (
+                config.get_rule(),
+                config.get_costs(),
+                config.get_floor(),
+                config.get_warmup(),
+            )
+        });
+        let Ok(mut mis) = make(|| SampleAllocator::new(config)) else {
+            return;
+        };
+        let mut other = mis;
+        keep(|| mis.record(technique, f(2.0), &pdfs()).ok());
+        keep(|| mis.learn(black_box(0), f(1.5), &pdfs()).ok());
+        keep(|| other.record(black_box(2), f(0.5), &pdfs()).ok());
+        let mut batch = make(|| mis.plan_batch(black_box(64), black_box(2)));
+        keep(|| mis.record_batch(&mut batch, technique, f(1.0), &pdfs()).ok());
+        for rule in Rule::ALL {
+            let config = make(|| config.rule(black_box(rule)));
+            if let Ok(mut state) = make(|| SampleAllocator::new(config)) {
+                keep(|| state.merge(black_box(&mis)).ok());
+                keep(|| state.update());
+            }
+        }
+        keep(|| mis.update());
+        keep(|| mis.merge(black_box(&other)).ok());
+        keep(|| mis.freeze());
+        keep(|| mis.is_frozen());
+        keep(|| mis.unfreeze());
+        keep(|| mis.select(f(0.4)));
+        let mut rng = Xorshift(black_box(0x1234_5678_9abc_def0));
+        keep(|| mis.select_rng(&mut rng));
+        keep(|| mis.sample_budget(black_box(100), black_box(3)));
+        keep(|| mis.cost_budget(f(500.0)).ok());
+        keep(|| mis.estimate());
+        keep(|| (mis.config(), mis.mixture(), mis.alpha(), mis.samples()));
+        keep(|| mis.technique(technique).map(|t| t.count()));
+        keep(|| mis.moments(technique));
+
+        // The pure functions.
+        let moments = make(|| core::array::from_fn::<_, 3, _>(|t| mis.moments(t).unwrap_or_default()));
+        keep(|| allocate(rule, black_box(&moments), config.get_costs(), f(0.01)).ok());
+        let Ok(mixture) = make(|| Mixture::<3, F>::from_weights(black_box([f(1.0), f(2.0), f(3.0)]))) else {
+            return;
+        };
+        keep(|| mixture.with_floor(f(0.05)).ok());
+        keep(|| (mixture.get(technique), mixture.density(&pdfs()), mixture.as_array()));
+        keep(|| Mixture::<3, F>::uniform());
+        keep(|| one_sample_balance(&mixture, technique, f(1.0), &pdfs()).ok());
+        keep(|| select(&mixture, f(0.7)));
+        keep(|| select_rng(&mixture, &mut rng));
+        keep(|| F::unit_interval(black_box(u64::MAX)));
+        keep(|| sample_budget(&mixture, black_box(1000), black_box(10)));
+        keep(|| cost_budget(&mixture, config.get_costs(), f(1000.0)).ok());
+        keep(|| spent(&black_box([1, 2, 3]), config.get_costs()));
+
+        // Batches and estimates.
+        let mut batch = make(|| Batch::<3, F>::with_plan(black_box([2, 2, 2])));
+        for t in 0..3 {
+            keep(|| batch.record(black_box(t), f(1.0), &pdfs()).ok());
+        }
+        keep(|| (batch.planned(), batch.recorded(technique), batch.is_complete()));
+        let balance = make(|| batch.balance());
+        keep(|| batch.equal_weights().ok());
+        let mut run = make(RunningEstimate::<F>::empty);
+        if let Ok(e) = balance {
+            keep(|| run.add(&e).ok());
+        }
+        keep(|| {
+            run.add(black_box(&Estimate {
+                value: f(1.0),
+                standard_error: f(0.1),
+                samples: 10,
+            }))
+            .ok()
+        });
+        let other_run = run;
+        keep(|| run.merge(&other_run).ok());
+        keep(|| (run.estimate().map(|e| e.variance()), run.batches()));
+
+        // Accumulators.
+        let mut moments = make(RunningMoments::<F>::empty);
+        keep(|| moments.push(f(1.0)).ok());
+        keep(|| moments.pushed(f(2.0)).ok());
+        let copy = moments;
+        keep(|| moments.merge(&copy).ok());
+        keep(|| moments.merged(&copy).ok());
+        keep(|| (moments.count(), moments.mean(), moments.sum_sq_dev()));
+        keep(|| (moments.variance(), moments.mean_square(), moments.standard_error()));
+        let acc = make(TechniqueAccumulator::<F>::empty);
+        let acc = make(|| acc.pushed(f(1.0), f(2.0)).unwrap_or(acc));
+        keep(|| acc.merged(&acc).ok());
+        keep(|| (acc.count(), acc.balance_stream(), acc.own_stream(), acc.moments()));
+
+        // The deterministic sequence.
+        let mut sequence = make(|| TechniqueSequence::new(mixture));
+        keep(|| sequence.next_technique());
+        keep(|| sequence.next());
+        keep(|| sequence.restart(black_box(mixture)));
+        keep(|| (sequence.mixture(), sequence.counts(), sequence.steps()));
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    #[cfg(feature = "f32")]
+    api::exercise::<f32>();
+    #[cfg(feature = "f64")]
+    {
+        api::exercise::<f64>();
+        api::f64_only();
+    }
+    #[cfg(feature = "deliberate-panic")]
+    black_box(black_box(&[1u8][..])[black_box(5)]);
+    black_box(Xorshift(black_box(1)));
+    loop {
+        core::hint::spin_loop();
+    }
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    extern "Rust" {
+        fn __misalloc_must_not_panic() -> !;
+    }
+    // SAFETY: never called; the symbol does not exist, so this only links if
+    // the optimiser removed every path to the panic handler.
+    unsafe { __misalloc_must_not_panic() }
+}

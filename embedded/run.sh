@@ -1,0 +1,145 @@
+#!/usr/bin/env bash
+# misalloc on a Cortex-M4F (QEMU mps2-an386): builds and runs the firmware,
+# compares its output with the host's bit for bit, proves the API panic-free
+# and heap-free by linking, measures and checks the footprint budgets, and
+# counts instructions per operation. Exits non-zero on any failure.
+#
+#   bash embedded/run.sh            (from anywhere; installs what it needs)
+#
+# Budgets (bytes) can be overridden from the environment; see EMBEDDED.md.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/.." && pwd)"
+cd "$here"
+
+RAM_BUDGET_F32_N3="${RAM_BUDGET_F32_N3:-128}"
+RAM_BUDGET_F64_N3="${RAM_BUDGET_F64_N3:-256}"
+CODE_BUDGET_F32="${CODE_BUDGET_F32:-14336}"
+CODE_BUDGET_F64="${CODE_BUDGET_F64:-22528}"
+QEMU_TIMEOUT="${QEMU_TIMEOUT:-300}"
+
+target=thumbv7em-none-eabihf
+out="$here/target/$target/release"
+report="$here/target/report"
+mkdir -p "$report"
+
+step() { printf '\n=== embedded: %s\n' "$*"; }
+fail() { echo "embedded: FAIL: $*" >&2; exit 1; }
+
+step "tools"
+if ! command -v qemu-system-arm >/dev/null 2>&1; then
+    if [ "$(id -u)" = 0 ]; then
+        apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq qemu-system-arm >/dev/null
+    else
+        sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq qemu-system-arm >/dev/null
+    fi
+fi
+qemu-system-arm --version | head -n 1
+rustup target add "$target" >/dev/null 2>&1 || rustup target add "$target"
+rustup component add llvm-tools >/dev/null 2>&1 || rustup component add llvm-tools
+host_triple="$(rustc -vV | sed -n 's/^host: //p')"
+llvm_bin="$(rustc --print sysroot)/lib/rustlib/$host_triple/bin"
+size_tool="$llvm_bin/llvm-size"
+nm_tool="$llvm_bin/llvm-nm"
+[ -x "$size_tool" ] && [ -x "$nm_tool" ] || fail "llvm-size / llvm-nm not found in $llvm_bin"
+
+qemu() {
+    timeout "$QEMU_TIMEOUT" qemu-system-arm -machine mps2-an386 -cpu cortex-m4 \
+        -semihosting-config enable=on,target=native -nographic "$@"
+}
+
+text_size() { "$size_tool" -A "$1" | awk '$1 == ".text" { print $2 }'; }
+
+step "build the firmware (release: opt-level s, fat LTO, panic abort)"
+cargo build --release -p firmware --bins
+
+step "run the scenario on the Cortex-M4F"
+qemu -kernel "$out/firmware" >"$report/firmware.txt" || fail "firmware exited non-zero (see $report/firmware.txt)"
+grep -q '^# done$' "$report/firmware.txt" || fail "firmware did not finish"
+echo "$(grep -vc '^#' "$report/firmware.txt") scenario lines"
+
+step "compare with the host, bit for bit (tests/cross_target.rs)"
+(cd "$root" && MISALLOC_FIRMWARE_OUTPUT="$report/firmware.txt" cargo test --test cross_target -- --nocapture)
+
+step "heap-free: no global allocator, no alloc crate, and it linked"
+if "$nm_tool" -C "$out/firmware" | grep -Eq '__rust_alloc|__rg_alloc|__rdl_alloc|__rust_no_alloc_shim'; then
+    fail "an allocator symbol is in the firmware"
+fi
+if grep -rqE 'extern crate alloc|global_allocator' "$root/src" "$here/scenario/src" "$here/firmware/src" "$here/panic-never/src"; then
+    fail "alloc or a global allocator is used"
+fi
+echo "firmware links without an allocator; no allocator symbol"
+
+step "panic-never: the whole API, f32 and f64, links with a panic handler that cannot link"
+cargo build --release -p panic-never
+echo "linked: no panicking branch survives"
+if cargo build --release -p panic-never --features deliberate-panic >"$report/deliberate-panic.log" 2>&1; then
+    fail "panic-never linked with a deliberate out-of-bounds index: the proof is not live"
+fi
+grep -q 'undefined symbol: __misalloc_must_not_panic' "$report/deliberate-panic.log" \
+    || fail "the deliberate panic failed for another reason (see $report/deliberate-panic.log)"
+echo "and with one out-of-bounds index added, the link fails: undefined symbol: __misalloc_must_not_panic"
+
+step "footprint: flash taken by the public API (panic-never probe, minus baseline and probe body)"
+probe_size() { # features -> API bytes
+    local features="$1" text body
+    if [ -z "$features" ]; then
+        cargo build -q --release -p panic-never --no-default-features
+    else
+        cargo build -q --release -p panic-never --no-default-features --features "$features"
+    fi
+    text="$(text_size "$out/panic-never")"
+    body="$("$nm_tool" -S --radix=d "$out/panic-never" | awk '$4 ~ /panic_never3api8exercise/ { s += $2 } END { print s + 0 }')"
+    echo "$text $body"
+}
+read -r base_text _ <<<"$(probe_size "")"
+read -r f32_text f32_body <<<"$(probe_size f32)"
+read -r f64_text f64_body <<<"$(probe_size f64)"
+read -r both_text both_body <<<"$(probe_size f32,f64)"
+code_f32=$((f32_text - base_text - f32_body))
+code_f64=$((f64_text - base_text - f64_body))
+code_both=$((both_text - base_text - both_body))
+{
+    echo "| API | .text of probe | baseline | probe body | API code |"
+    echo "|---|---:|---:|---:|---:|"
+    echo "| f32 | $f32_text | $base_text | $f32_body | $code_f32 |"
+    echo "| f64 | $f64_text | $base_text | $f64_body | $code_f64 |"
+    echo "| f32 + f64 | $both_text | $base_text | $both_body | $code_both |"
+} | tee "$report/footprint.md"
+cargo build -q --release -p panic-never
+echo "misalloc's own out-of-line functions in the f32 + f64 probe (the rest is inlined into the probe's call sites):"
+"$nm_tool" -C -S --radix=d "$out/panic-never" | awk '$3 ~ /^[tT]$/ && $0 ~ /misalloc/ { s += $2 } END { print "  " s + 0 " bytes" }'
+echo "firmware (scenario + samplers + fmt + semihosting): .text $(text_size "$out/firmware") bytes"
+
+step "RAM: size_of the state (on the target)"
+sizes="$(grep '^# size_of' "$report/firmware.txt")"
+echo "$sizes"
+read -r f32_n2 f32_n3 f32_n8 f64_n2 f64_n3 f64_n8 <<<"$(echo "$sizes" | sed 's/.*f32 \([0-9]*\) \([0-9]*\) \([0-9]*\), f64 \([0-9]*\) \([0-9]*\) \([0-9]*\)/\1 \2 \3 \4 \5 \6/')"
+echo "| N | f32 | f64 |"
+echo "|---:|---:|---:|"
+echo "| 2 | $f32_n2 | $f64_n2 |"
+echo "| 3 | $f32_n3 | $f64_n3 |"
+echo "| 8 | $f32_n8 | $f64_n8 |"
+
+step "instructions per operation (QEMU -icount shift=0, SysTick, calibrated)"
+qemu -icount shift=0 -kernel "$out/cost" | tee "$report/cost.txt" || fail "cost firmware exited non-zero"
+grep -q '^# calibration: 40.000 ' "$report/cost.txt" || fail "unexpected SysTick calibration"
+
+step "budgets"
+status=0
+check() { # name value budget
+    if [ "$2" -le "$3" ]; then
+        echo "ok   $1: $2 <= $3 bytes"
+    else
+        echo "FAIL $1: $2 > $3 bytes"
+        status=1
+    fi
+}
+check "state SampleAllocator<3, f32>" "$f32_n3" "$RAM_BUDGET_F32_N3"
+check "state SampleAllocator<3, f64>" "$f64_n3" "$RAM_BUDGET_F64_N3"
+check "code of the f32 API" "$code_f32" "$CODE_BUDGET_F32"
+check "code of the f64 API" "$code_f64" "$CODE_BUDGET_F64"
+[ "$status" = 0 ] || fail "a footprint budget is exceeded"
+
+echo
+echo "embedded: all checks passed"
