@@ -7,9 +7,10 @@ use crate::moments::TechniqueMoments;
 
 /// Running count, mean and sum of squared deviations of a stream of numbers.
 ///
-/// Updates follow Welford's recurrence, merges the pairwise formula of Chan,
-/// Golub & LeVeque, so per-thread accumulators combine into the one a single
-/// sequential pass would give (within float rounding). Every stored field is
+/// Updates follow Welford's recurrence (in `f32` with Kahan-compensated sums,
+/// see [`Float::Carry`]), merges the pairwise formula of Chan, Golub & LeVeque,
+/// so per-thread accumulators combine into the one a single sequential pass
+/// would give (within float rounding). Every stored field is
 /// finite: an update or merge that would overflow is refused with
 /// [`Error::Overflow`] and leaves the accumulator as it was.
 ///
@@ -27,6 +28,7 @@ pub struct RunningMoments<F: Float = f64> {
     count: F::Count,
     mean: F,
     sum_sq_dev: F,
+    carry: F::Carry,
 }
 
 impl RunningMoments {
@@ -43,6 +45,7 @@ impl<F: Float> RunningMoments<F> {
             count: F::NO_COUNT,
             mean: F::ZERO,
             sum_sq_dev: F::ZERO,
+            carry: F::NO_CARRY,
         }
     }
 
@@ -101,11 +104,8 @@ impl<F: Float> RunningMoments<F> {
             return Err(Error::Overflow);
         }
         let count = self.count().checked_add(1).ok_or(Error::Overflow)?;
-        let delta = x - self.mean;
-        let mean = self.mean + delta / F::from_u64(count);
-        // Both factors have the sign of `delta`, so the increment is never negative.
-        let sum_sq_dev = self.sum_sq_dev + delta * (x - mean);
-        Self::checked(count, mean, sum_sq_dev)
+        let (mean, sum_sq_dev, carry) = F::welford(self.mean, self.sum_sq_dev, self.carry, x, F::from_u64(count));
+        Self::checked(count, mean, sum_sq_dev, carry)
     }
 
     /// Combines `other` into `self`, as if its values had been pushed here.
@@ -128,13 +128,15 @@ impl<F: Float> RunningMoments<F> {
             F::from_u64(other.count()),
             F::from_u64(count),
         );
-        let delta = other.mean - self.mean;
-        let mean = self.mean + delta * (nb / n);
-        let sum_sq_dev = self.sum_sq_dev + other.sum_sq_dev + delta * delta * (na * (nb / n));
-        Self::checked(count, mean, sum_sq_dev)
+        let (mean_a, sum_a) = F::settle(self.mean, self.sum_sq_dev, self.carry);
+        let (mean_b, sum_b) = F::settle(other.mean, other.sum_sq_dev, other.carry);
+        let delta = mean_b - mean_a;
+        let mean = mean_a + delta * (nb / n);
+        let sum_sq_dev = sum_a + sum_b + delta * delta * (na * (nb / n));
+        Self::checked(count, mean, sum_sq_dev, F::NO_CARRY)
     }
 
-    fn checked(count: u64, mean: F, sum_sq_dev: F) -> Result<Self, Error> {
+    fn checked(count: u64, mean: F, sum_sq_dev: F, carry: F::Carry) -> Result<Self, Error> {
         // The mean square adds `mean²` to `sum_sq_dev / n`; keeping both below
         // `MAX / 2` keeps it finite too.
         let count = F::Count::try_from(count).map_err(|_| Error::Overflow)?;
@@ -147,6 +149,7 @@ impl<F: Float> RunningMoments<F> {
                 count,
                 mean,
                 sum_sq_dev: sum_sq_dev.max(F::ZERO),
+                carry,
             })
         } else {
             Err(Error::Overflow)
@@ -172,6 +175,8 @@ pub struct TechniqueAccumulator<F: Float = f64> {
 }
 
 /// Mean and sum of squared deviations of one stream, its count kept outside.
+/// No carry (see [`Float::Carry`]): the `f32` state's size budget leaves no
+/// room for it, so technique streams are plain Welford in `f32` as in `f64`.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 struct Deviations<F> {
     mean: F,
@@ -184,6 +189,7 @@ impl<F: Float> Deviations<F> {
             count,
             mean: self.mean,
             sum_sq_dev: self.sum_sq_dev,
+            carry: F::NO_CARRY,
         }
     }
 

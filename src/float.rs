@@ -61,6 +61,25 @@ pub trait Float:
     /// A count of zero.
     const NO_COUNT: Self::Count;
 
+    /// What a [`crate::RunningMoments`] keeps beyond its mean and sum of
+    /// squared deviations: nothing (`()`) for `f64`; for `f32`, the rounding
+    /// errors of both running sums (Kahan compensation), without which an `f32`
+    /// mean stops following its stream after a few million values.
+    type Carry: Copy + Debug + Default + PartialEq + Send + Sync + 'static;
+    /// No carried error.
+    const NO_CARRY: Self::Carry;
+
+    /// One step of Welford's recurrence: the new `(mean, sum_sq_dev, carry)`
+    /// after value `x`, the `n`-th. For `f64` exactly
+    /// `mean + (x − mean)/n` and `sum_sq_dev + (x − mean)(x − mean')`; for
+    /// `f32` the same with the rounding error of each sum carried to the next step.
+    #[doc(hidden)]
+    fn welford(mean: Self, sum_sq_dev: Self, carry: Self::Carry, x: Self, n: Self) -> (Self, Self, Self::Carry);
+
+    /// `(mean, sum_sq_dev)` with the carried errors folded in.
+    #[doc(hidden)]
+    fn settle(mean: Self, sum_sq_dev: Self, carry: Self::Carry) -> (Self, Self);
+
     /// The correctly rounded square root ([`libm::sqrt`], [`libm::sqrtf`]).
     fn sqrt(self) -> Self;
     /// The largest integer not above `self` ([`libm::floor`], [`libm::floorf`]).
@@ -92,6 +111,8 @@ pub trait Float:
 
 impl Float for f64 {
     type Count = u64;
+    type Carry = ();
+    const NO_CARRY: () = ();
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const INFINITY: Self = f64::INFINITY;
@@ -100,6 +121,15 @@ impl Float for f64 {
     const MAX_ABS: Self = 3.351_951_982_485_649_3e153;
     const NO_COUNT: u64 = 0;
 
+    fn welford(mean: Self, sum_sq_dev: Self, (): (), x: Self, n: Self) -> (Self, Self, ()) {
+        let delta = x - mean;
+        let next = mean + delta / n;
+        // Both factors have the sign of `delta`, so the increment is never negative.
+        (next, sum_sq_dev + delta * (x - next), ())
+    }
+    fn settle(mean: Self, sum_sq_dev: Self, (): ()) -> (Self, Self) {
+        (mean, sum_sq_dev)
+    }
     fn sqrt(self) -> Self {
         libm::sqrt(self)
     }
@@ -144,6 +174,9 @@ impl Float for f64 {
 
 impl Float for f32 {
     type Count = u32;
+    /// The errors of the last rounding of the mean and of the sum of squared deviations.
+    type Carry = [f32; 2];
+    const NO_CARRY: [f32; 2] = [0.0; 2];
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const INFINITY: Self = f32::INFINITY;
@@ -152,6 +185,26 @@ impl Float for f32 {
     const MAX_ABS: Self = 4.611_686e18;
     const NO_COUNT: u32 = 0;
 
+    fn welford(
+        mean: Self,
+        sum_sq_dev: Self,
+        [mean_error, sum_error]: [f32; 2],
+        x: Self,
+        n: Self,
+    ) -> (Self, Self, [f32; 2]) {
+        let delta = x - mean;
+        // Kahan summation of the increments of the mean and of the sum.
+        let step = delta / n - mean_error;
+        let next = mean + step;
+        let mean_error = (next - mean) - step;
+        let increment = delta * (x - next) - sum_error;
+        let sum = sum_sq_dev + increment;
+        let sum_error = (sum - sum_sq_dev) - increment;
+        (next, sum, [mean_error, sum_error])
+    }
+    fn settle(mean: Self, sum_sq_dev: Self, [mean_error, sum_error]: [f32; 2]) -> (Self, Self) {
+        (mean - mean_error, sum_sq_dev - sum_error)
+    }
     fn sqrt(self) -> Self {
         libm::sqrtf(self)
     }

@@ -103,7 +103,8 @@ fn f32_alpha_matches_f64_alpha_after_a_million_samples() {
                 "{example:?} {rule:?}: max |α_f32 − α_f64| = {worst:.2e}, relative estimate gap {estimate_gap:.2e}"
             );
             assert!(worst <= TOLERANCE, "{example:?} {rule:?}: {worst}");
-            assert!(estimate_gap <= 1e-3, "{example:?} {rule:?}: {estimate_gap}");
+            // The one-sample stream is Kahan-compensated in f32: far closer than α.
+            assert!(estimate_gap <= 1e-5, "{example:?} {rule:?}: {estimate_gap}");
         }
     }
 }
