@@ -43,9 +43,11 @@ size_tool="$llvm_bin/llvm-size"
 nm_tool="$llvm_bin/llvm-nm"
 [ -x "$size_tool" ] && [ -x "$nm_tool" ] || fail "llvm-size / llvm-nm not found in $llvm_bin"
 
+# stdin from /dev/null: CI runs with no standard input, and QEMU's -nographic
+# console fails on a closed one.
 qemu() {
     timeout "$QEMU_TIMEOUT" qemu-system-arm -machine mps2-an386 -cpu cortex-m4 \
-        -semihosting-config enable=on,target=native -nographic "$@"
+        -semihosting-config enable=on,target=native -nographic "$@" </dev/null
 }
 
 text_size() { "$size_tool" -A "$1" | awk '$1 == ".text" { print $2 }'; }
