@@ -116,10 +116,10 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// square, or a running sum of squares, would overflow; this is where
     /// subnormal pdfs end). Negative `f` is valid. Time linear in `N`.
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<F, Error> {
-        let techniques = self.learned(technique, f, pdfs)?;
+        let learned = self.learned(technique, f, pdfs)?;
         let contribution = mixture_ratio(&self.mixture, f, pdfs)?;
         let one_sample = self.one_sample.pushed(contribution)?;
-        self.techniques = techniques;
+        self.commit(learned);
         self.one_sample = one_sample;
         Ok(contribution)
     }
@@ -128,7 +128,8 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// samples evaluated by another estimator (a multi-sample batch, say). Same
     /// errors as [`SampleAllocator::record`] except [`Error::ZeroMixtureDensity`].
     pub fn learn(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
-        self.techniques = self.learned(technique, f, pdfs)?;
+        let learned = self.learned(technique, f, pdfs)?;
+        self.commit(learned);
         Ok(())
     }
 
@@ -141,20 +142,28 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         f: F,
         pdfs: &[F; N],
     ) -> Result<(), Error> {
-        let techniques = self.learned(technique, f, pdfs)?;
-        let next = batch.with_sample(technique, f, pdfs)?;
-        self.techniques = techniques;
-        *batch = next;
+        let learned = self.learned(technique, f, pdfs)?;
+        let staged = batch.staged(technique, f, pdfs)?;
+        self.commit(learned);
+        batch.commit(staged);
         Ok(())
     }
 
-    fn learned(&self, technique: usize, f: F, pdfs: &[F; N]) -> Result<[TechniqueAccumulator<F>; N], Error> {
+    /// The checked sample's technique and its accumulator with the sample
+    /// added, computed aside so that a later error can still leave `self` as it was.
+    fn learned(&self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(usize, TechniqueAccumulator<F>), Error> {
         let sample = check(technique, f, pdfs)?;
-        let mut techniques = self.techniques;
-        if let Some(t) = techniques.get_mut(sample.technique) {
-            *t = t.pushed(sample.f_over_sum, sample.f_over_own)?;
+        let current = self
+            .techniques
+            .get(sample.technique)
+            .ok_or(Error::TechniqueOutOfRange { technique, count: N })?;
+        Ok((sample.technique, current.pushed(sample.f_over_sum, sample.f_over_own)?))
+    }
+
+    fn commit(&mut self, (technique, accumulator): (usize, TechniqueAccumulator<F>)) {
+        if let Some(slot) = self.techniques.get_mut(technique) {
+            *slot = accumulator;
         }
-        Ok(techniques)
     }
 
     /// Recomputes `α` from the moments learned so far, unless frozen, warming up

@@ -132,13 +132,14 @@ impl<const N: usize, F: Float> Batch<N, F> {
     /// Bad input gets the errors of [`crate::SampleAllocator::record`], a sample
     /// beyond the plan [`Error::BatchFull`]; on error nothing changes.
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
-        let next = self.with_sample(technique, f, pdfs)?;
-        *self = next;
+        let staged = self.staged(technique, f, pdfs)?;
+        self.commit(staged);
         Ok(())
     }
 
-    /// The batch with one more sample, without changing `self`.
-    pub(crate) fn with_sample(&self, technique: usize, f: F, pdfs: &[F; N]) -> Result<Self, Error> {
+    /// The streams of `technique` with one more sample, computed aside so that
+    /// a later error can still leave `self` as it was.
+    pub(crate) fn staged(&self, technique: usize, f: F, pdfs: &[F; N]) -> Result<StagedSample<F>, Error> {
         let sample = check(technique, f, pdfs)?;
         let planned = self.planned.get(technique).copied().unwrap_or(0);
         if self.recorded(technique) >= u64::from(planned) {
@@ -152,12 +153,24 @@ impl<const N: usize, F: Float> Batch<N, F> {
         // `N_i p_i > 0` is part of `weighted`, so it is positive; the ratio is
         // scaled by `N_i` so the balance estimate is a sum of per-technique means.
         let balance_term = bounded(F::from_u32(planned) * (f / weighted))?;
-        let mut next = *self;
-        if let (Some(b), Some(e)) = (next.balance.get_mut(technique), next.equal_weights.get_mut(technique)) {
-            *b = b.pushed(balance_term)?;
-            *e = e.pushed(sample.f_over_sum)?;
+        let (Some(b), Some(e)) = (self.balance.get(technique), self.equal_weights.get(technique)) else {
+            return Err(Error::TechniqueOutOfRange { technique, count: N });
+        };
+        Ok(StagedSample {
+            technique,
+            balance: b.pushed(balance_term)?,
+            equal_weights: e.pushed(sample.f_over_sum)?,
+        })
+    }
+
+    pub(crate) fn commit(&mut self, staged: StagedSample<F>) {
+        if let (Some(b), Some(e)) = (
+            self.balance.get_mut(staged.technique),
+            self.equal_weights.get_mut(staged.technique),
+        ) {
+            *b = staged.balance;
+            *e = staged.equal_weights;
         }
-        Ok(next)
     }
 
     /// The multi-sample balance heuristic estimate (eq. 12) of a complete batch,
@@ -177,6 +190,14 @@ impl<const N: usize, F: Float> Batch<N, F> {
         }
         stratified(&self.equal_weights)
     }
+}
+
+/// One technique's two batch streams with a sample added, not yet committed.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StagedSample<F: Float> {
+    technique: usize,
+    balance: RunningMoments<F>,
+    equal_weights: RunningMoments<F>,
 }
 
 /// `Σ_i mean_i` with standard error `√(Σ_i s_i² / n_i)`, over non-empty strata.
