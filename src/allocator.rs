@@ -9,7 +9,8 @@ use crate::estimators::{mixture_ratio, Batch, Estimate};
 use crate::float::Float;
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
-use crate::rules::allocate;
+use crate::optimal::{optimal_step, push_gradient};
+use crate::rules::{allocate, Rule};
 use crate::sample::check;
 use crate::selection::{select, select_rng};
 
@@ -55,6 +56,10 @@ pub struct SampleAllocator<const N: usize, F: Float = f64> {
     techniques: [TechniqueAccumulator<F>; N],
     mixture: Mixture<N, F>,
     one_sample: RunningMoments<F>,
+    /// Rule::Optimal's gradient terms since the last update and their count,
+    /// kept as two fields (not a struct) so no padding is wasted.
+    gradient: [F; N],
+    gradient_count: u16,
     frozen: bool,
 }
 
@@ -70,6 +75,8 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
             techniques: [TechniqueAccumulator::empty(); N],
             mixture: Mixture::uniform(),
             one_sample: RunningMoments::empty(),
+            gradient: [F::ZERO; N],
+            gradient_count: 0,
             frozen: false,
         })
     }
@@ -119,8 +126,10 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         let learned = self.learned(technique, f, pdfs)?;
         let contribution = mixture_ratio(&self.mixture, f, pdfs)?;
         let one_sample = self.one_sample.pushed(contribution)?;
+        let window = self.windowed(f, pdfs)?;
         self.commit(learned);
         self.one_sample = one_sample;
+        (self.gradient, self.gradient_count) = window;
         Ok(contribution)
     }
 
@@ -129,7 +138,9 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// errors as [`SampleAllocator::record`] except [`Error::ZeroMixtureDensity`].
     pub fn learn(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
         let learned = self.learned(technique, f, pdfs)?;
+        let window = self.windowed(f, pdfs)?;
         self.commit(learned);
+        (self.gradient, self.gradient_count) = window;
         Ok(())
     }
 
@@ -144,7 +155,9 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     ) -> Result<(), Error> {
         let learned = self.learned(technique, f, pdfs)?;
         let staged = batch.staged(technique, f, pdfs)?;
+        let window = self.windowed(f, pdfs)?;
         self.commit(learned);
+        (self.gradient, self.gradient_count) = window;
         batch.commit(staged);
         Ok(())
     }
@@ -158,6 +171,26 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
             .get(sample.technique)
             .ok_or(Error::TechniqueOutOfRange { technique, count: N })?;
         Ok((sample.technique, current.pushed(sample.f_over_sum, sample.f_over_own)?))
+    }
+
+    /// The gradient window of [`Rule::Optimal`] with a checked sample added
+    /// (unchanged under other rules, or where `q_α(x) = 0`).
+    fn windowed(&self, f: F, pdfs: &[F; N]) -> Result<([F; N], u16), Error> {
+        let unchanged = (self.gradient, self.gradient_count);
+        if self.config.get_rule() != Rule::Optimal {
+            return Ok(unchanged);
+        }
+        match mixture_ratio(&self.mixture, f, pdfs) {
+            Ok(ratio) => push_gradient(
+                &self.gradient,
+                self.gradient_count,
+                ratio,
+                self.mixture.density(pdfs),
+                pdfs,
+            ),
+            Err(Error::ZeroMixtureDensity) => Ok(unchanged),
+            Err(e) => Err(e),
+        }
     }
 
     fn commit(&mut self, (technique, accumulator): (usize, TechniqueAccumulator<F>)) {
@@ -181,14 +214,23 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
                 _ => return Update::WarmingUp,
             }
         }
-        match allocate(
-            self.config.get_rule(),
-            &moments,
-            self.config.get_costs(),
-            self.config.get_floor(),
-        ) {
+        let (costs, floor) = (self.config.get_costs(), self.config.get_floor());
+        let next = match self.config.get_rule() {
+            Rule::Optimal => {
+                if self.gradient_count == 0 {
+                    return Update::NoInformation;
+                }
+                // μ = Σ_i μ_i,eq, from every technique's own samples (unbiased
+                // under any α, unlike the window).
+                let mu = moments.iter().fold(F::ZERO, |s, m| s + m.mu_eq);
+                optimal_step(&self.mixture, &self.gradient, mu, costs, floor)
+            }
+            rule => allocate(rule, &moments, costs, floor),
+        };
+        match next {
             Ok(mixture) => {
                 self.mixture = mixture;
+                (self.gradient, self.gradient_count) = ([F::ZERO; N], 0);
                 Update::Updated
             }
             // The configuration was validated and accumulated moments are finite

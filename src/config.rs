@@ -11,7 +11,7 @@ pub const DEFAULT_FLOOR_MASS: f64 = 0.1;
 
 /// The default warm-up: every technique needs this many samples before the
 /// first update moves `α`.
-pub const DEFAULT_WARMUP: u64 = 8;
+pub const DEFAULT_WARMUP: u16 = 8;
 
 /// Rule, costs, defensive floor and warm-up of a [`crate::SampleAllocator`].
 ///
@@ -29,7 +29,8 @@ pub struct Config<const N: usize, F: Float = f64> {
     rule: Rule,
     costs: [F; N],
     floor: F,
-    warmup: u64,
+    // u16 keeps the f32 state for N = 3 within 128 bytes.
+    warmup: u16,
 }
 
 impl<const N: usize, F: Float> Config<N, F> {
@@ -62,10 +63,12 @@ impl<const N: usize, F: Float> Config<N, F> {
         self
     }
 
-    /// The warm-up `k ≥ 2`: updates keep the current `α` until every technique
-    /// has at least `k` samples.
+    /// The warm-up `2 ≤ k ≤ 65 535`: updates keep the current `α` until every
+    /// technique has at least `k` samples. A value out of that range is refused
+    /// by [`Config::validate`] with [`Error::InvalidWarmup`].
     pub fn warmup(mut self, samples: u64) -> Self {
-        self.warmup = samples;
+        // 0 marks a value too large to store; validate() refuses it like 0 and 1.
+        self.warmup = u16::try_from(samples).unwrap_or(0);
         self
     }
 
@@ -92,7 +95,7 @@ impl<const N: usize, F: Float> Config<N, F> {
 
     /// The warm-up sample count.
     pub const fn get_warmup(&self) -> u64 {
-        self.warmup
+        self.warmup as u64
     }
 
     /// [`Error::InvalidCost`], [`Error::InvalidFloor`] or [`Error::InvalidWarmup`]

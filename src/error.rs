@@ -51,7 +51,7 @@ pub enum Error {
     },
     /// The defensive floor was negative, NaN, or `N · floor > 1`.
     InvalidFloor,
-    /// The warm-up sample count was below 2.
+    /// The warm-up sample count was below 2 or above 65 535.
     InvalidWarmup,
     /// A moment given to a rule was NaN, or negative where it must not be.
     InvalidMoments {
@@ -81,6 +81,10 @@ pub enum Error {
     },
     /// An estimate to combine was NaN, infinite, or had no samples.
     InvalidEstimate,
+    /// The rule is not a function of moments alone ([`crate::Rule::Optimal`]):
+    /// it needs the gradient terms a [`crate::SampleAllocator`] gathers from
+    /// samples, or [`crate::optimal_step`].
+    RequiresSamples,
 }
 
 impl fmt::Display for Error {
@@ -104,7 +108,7 @@ impl fmt::Display for Error {
                 write!(f, "cost of technique {technique} is not finite and positive")
             }
             Error::InvalidFloor => f.write_str("floor is negative, NaN, or N * floor > 1"),
-            Error::InvalidWarmup => f.write_str("warm-up count is below 2"),
+            Error::InvalidWarmup => f.write_str("warm-up count is not in 2..=65535"),
             Error::InvalidMoments { technique } => {
                 write!(f, "moments of technique {technique} are NaN or negative")
             }
@@ -118,6 +122,7 @@ impl fmt::Display for Error {
                 write!(f, "technique {technique} has no sample in the batch")
             }
             Error::InvalidEstimate => f.write_str("estimate is not finite or has no samples"),
+            Error::RequiresSamples => f.write_str("the rule needs samples, not moments alone"),
         }
     }
 }

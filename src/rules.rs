@@ -42,11 +42,30 @@ pub enum Rule {
     /// `V = Σ M²_k,eq / α_k − μ²` and `μ = Σ μ_k,eq`, iterated from [`Rule::MEq`]
     /// at most [`MEQ_EFFICIENT_ITERATIONS`] times. A heuristic for efficiency.
     MEqEfficient,
+    /// The minimum-variance one-sample mixture (with costs: minimum
+    /// `(Σ α_i c_i) · V1`), approached by one multiplicative step per update
+    /// from gradient terms the state gathers from its samples
+    /// ([`crate::optimal_step`]). Not a function of [`TechniqueMoments`]:
+    /// [`allocate`] refuses it with [`Error::RequiresSamples`]. Heuristic
+    /// steps towards a proven optimum; see [`crate::optimal_step`].
+    Optimal,
 }
 
 impl Rule {
     /// Every rule, in declaration order.
-    pub const ALL: [Rule; 6] = [
+    pub const ALL: [Rule; 7] = [
+        Rule::Equal,
+        Rule::InverseVariance,
+        Rule::SigmaEq,
+        Rule::MEq,
+        Rule::InverseSecondMoment,
+        Rule::MEqEfficient,
+        Rule::Optimal,
+    ];
+
+    /// The rules that are functions of [`TechniqueMoments`] and costs alone,
+    /// which [`allocate`] computes: every rule but [`Rule::Optimal`].
+    pub const MOMENT_RULES: [Rule; 6] = [
         Rule::Equal,
         Rule::InverseVariance,
         Rule::SigmaEq,
@@ -62,6 +81,8 @@ pub const MEQ_EFFICIENT_ITERATIONS: usize = 64;
 
 /// The mixture a rule assigns to exact or estimated moments, with the defensive
 /// floor applied: `α = floor + (1 − N·floor) · ŵ`, `ŵ = w / Σ w`.
+///
+/// [`Rule::Optimal`] is not a function of moments: [`Error::RequiresSamples`].
 ///
 /// Degenerate cases are defined: an infinite weight (a zero-variance technique
 /// under [`Rule::InverseVariance`], say) takes all the mass above the floor,
@@ -91,6 +112,7 @@ pub fn allocate<const N: usize, F: Float>(
     check_costs(costs)?;
     let weights = match rule {
         Rule::MEqEfficient => meq_efficient(moments, costs)?,
+        Rule::Optimal => return Err(Error::RequiresSamples),
         _ => {
             let mut weights = [F::ZERO; N];
             for (technique, (w, (m, &c))) in weights.iter_mut().zip(moments.iter().zip(costs)).enumerate() {
@@ -131,6 +153,7 @@ fn raw_weight<F: Float>(rule: Rule, m: &TechniqueMoments<F>, cost: F) -> Option<
         Rule::SigmaEq => non_negative(m.sigma_eq)? / cost.sqrt(),
         Rule::MEq | Rule::MEqEfficient => non_negative(m.m_eq)? / cost.sqrt(),
         Rule::InverseSecondMoment => reciprocal(cost, non_negative(m.second_moment)?),
+        Rule::Optimal => return None,
     })
 }
 

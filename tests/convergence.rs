@@ -116,7 +116,7 @@ fn adaptive_run(example: Example, rule: Rule, costs: [f64; 3], seed: u64) -> (Sa
 #[test]
 fn adaptive_alpha_converges_to_the_exact_moment_alpha() {
     let mut settings = Vec::new();
-    for rule in Rule::ALL {
+    for rule in Rule::MOMENT_RULES {
         for costs in [[1.0; 3], spec::COSTS] {
             if rule != Rule::Equal || costs == [1.0; 3] {
                 settings.push((Example::One, rule, costs));

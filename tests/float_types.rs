@@ -80,7 +80,7 @@ fn max_alpha_difference(example: Example, rule: Rule, seed: u64) -> (f64, f64) {
     }
     let wide_moments: [_; 3] = core::array::from_fn(|t| wide.moments(t).unwrap());
     let narrow_moments: [_; 3] = core::array::from_fn(|t| narrow.moments(t).unwrap());
-    for r in Rule::ALL {
+    for r in Rule::MOMENT_RULES {
         for costs in [[1.0; 3], spec::COSTS] {
             let a = allocate(r, &wide_moments, &costs, 0.01).unwrap();
             let b = allocate(r, &narrow_moments, &costs.map(|c| c as f32), 0.01).unwrap();

@@ -39,6 +39,7 @@ const K: f64 = 4.0;
 
 /// Where the fixed α comes from.
 #[derive(Clone, Copy)]
+#[allow(clippy::large_enum_variant)] // a test-only value type; its size is irrelevant here
 enum Source {
     /// A `SampleAllocator` that is never updated (α stays equal) or is frozen:
     /// exercises `select_rng`, `record`, `estimate`, `plan_batch`, `record_batch`.

@@ -1,0 +1,160 @@
+//! [`crate::Rule::Optimal`]: the one-sample mixture of minimum variance (or of
+//! minimum cost × variance), approached online by multiplicative steps.
+//!
+//! For the one-sample balance heuristic `V1(α) = J(α) − μ²` with
+//! `J(α) = ∫ f²/q_α`, which is convex on the simplex, with gradient
+//! `∂J/∂α_i = −G_i`, `G_i = ∫ f² p_i / q_α²`. Each sample `x ~ q_α` gives the
+//! unbiased terms `(f/q_α)² p_i(x) / q_α(x)` of every `G_i`, so a state that
+//! sums them over the samples drawn since its last update knows the gradient at
+//! its current `α` — with `N` numbers and a count, no reservoir of samples.
+//!
+//! An update is one multiplicative step `α_i ← α_i r_i^2 / Σ_k α_k r_k^2` with
+//! `r_i = G_i C_T / (c_i V + C_T μ²)`, `C_T = Σ α_k c_k`, `V = J − μ²`:
+//! `r_i = 1` for every `α_i > 0` is the Karush–Kuhn–Tucker condition of the
+//! minimum of `C_T · V1`, and with equal costs `r_i = G_i / J`, the condition of
+//! the minimum of `V1`. What is proven and what is not:
+//!
+//! * With exponent 1 and equal costs the step is the minimum-variance
+//!   population Monte Carlo update of Douc, Guillin, Marin & Robert (2007),
+//!   "Minimum variance importance sampling via population Monte Carlo", ESAIM
+//!   P&S 11, which decreases `J` at every step with exact `G`. Proven there.
+//! * The exponent 2 (a longer step in the same mirror-descent direction, cf.
+//!   Ryu & Boyd 2014 on stochastic convex programming for adaptive importance
+//!   sampling), the ratio clip to `[1/4, 4]` and the cost-aware ratio are
+//!   heuristics chosen by measurement on SPEC's examples (`BENCHMARKS.md`); with
+//!   estimated `G` no step is guaranteed to decrease the variance.
+//! * The floor is kept by stepping in the floor's coordinates: `α = floor +
+//!   (1 − N floor)·ŵ`, and `ŵ` takes the multiplicative step. A technique whose
+//!   `ŵ_i` reaches zero stays there (its `α_i` stays at the floor).
+
+use crate::error::Error;
+use crate::float::Float;
+use crate::mixture::{normalise, spare_mass, Mixture};
+use crate::rules::check_costs;
+
+/// The largest factor by which one [`optimal_step`] ratio `r_i` moves `ŵ_i`
+/// (before squaring): `r_i` is clipped to `[1/4, 4]`, so one step changes a
+/// weight by at most a factor of 16 before normalisation.
+pub const OPTIMAL_RATIO_CLIP: f64 = 4.0;
+
+/// One step of [`crate::Rule::Optimal`] from the mixture `current`, given the
+/// gradient terms `gradient[i]` `= Ĝ_i`, an estimate of `∫ f² p_i / q²` at
+/// `current` (a mean, not a sum), the estimate `mu` of `μ = ∫ f`, the costs and
+/// the floor. With equal costs it steps towards the minimum of the one-sample
+/// variance, otherwise towards the minimum of `(Σ α_i c_i) · V1`.
+///
+/// Errors: [`Error::InvalidFloor`], [`Error::InvalidCost`] as for
+/// [`crate::allocate`]; [`Error::InvalidMoments`] for a NaN, negative or
+/// infinite `gradient[i]` or a non-finite `mu`; [`Error::NoInformation`] when
+/// every gradient term is zero. Pure and deterministic; time linear in `N`.
+///
+/// ```
+/// use misalloc::{optimal_step, Mixture};
+/// // f = p_2 exactly, so the zero-variance mixture is technique 2 alone.
+/// let mut alpha = Mixture::<2>::equal();
+/// let mut variance = f64::INFINITY;
+/// for _ in 0..8 {
+///     // Exact G_i = ∫ f² p_i / q² for p_1 = 1, p_2 = 2x on [0, 1], f = 2x,
+///     // at the current α (closed forms would do; here a midpoint rule).
+///     let a = *alpha.as_array();
+///     let n = 10_000;
+///     let mut g = [0.0; 2];
+///     for k in 0..n {
+///         let x = (k as f64 + 0.5) / n as f64;
+///         let (p, f) = ([1.0, 2.0 * x], 2.0 * x);
+///         let q = a[0] * p[0] + a[1] * p[1];
+///         g[0] += f * f * p[0] / (q * q) / n as f64;
+///         g[1] += f * f * p[1] / (q * q) / n as f64;
+///     }
+///     // V1 = J − μ² with J = Σ α_i G_i and μ = ∫ 2x = 1 falls at every step.
+///     let v1 = a[0] * g[0] + a[1] * g[1] - 1.0;
+///     assert!(v1 < variance);
+///     variance = v1;
+///     alpha = optimal_step(&alpha, &g, 1.0, &[1.0, 1.0], 0.0)?;
+/// }
+/// assert!(variance < 0.005 && alpha.as_array()[1] > 0.9);
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+pub fn optimal_step<const N: usize, F: Float>(
+    current: &Mixture<N, F>,
+    gradient: &[F; N],
+    mu: F,
+    costs: &[F; N],
+    floor: F,
+) -> Result<Mixture<N, F>, Error> {
+    let spare = spare_mass::<N, F>(floor)?;
+    check_costs(costs)?;
+    if let Some(technique) = gradient.iter().position(|g| !(g.is_finite() && *g >= F::ZERO)) {
+        return Err(Error::InvalidMoments { technique });
+    }
+    if !mu.is_finite() {
+        return Err(Error::InvalidMoments { technique: 0 });
+    }
+    // Scale G and μ² by their maximum: the step is invariant to scaling f, and
+    // the scaled values cannot overflow in the products below.
+    let mu_sq = mu * mu;
+    let scale = gradient.iter().fold(mu_sq, |m, &g| m.max(g));
+    if scale <= F::ZERO || !scale.is_finite() {
+        return Err(Error::NoInformation);
+    }
+    let g = gradient.map(|g| g / scale);
+    let mu_sq = mu_sq / scale;
+    let alpha = current.as_array();
+    let j = alpha.iter().zip(&g).fold(F::ZERO, |s, (&a, &g)| s + a * g);
+    let total_cost = alpha.iter().zip(costs).fold(F::ZERO, |s, (&a, &c)| s + a * c);
+    let variance = (j - mu_sq).max(F::ZERO);
+    let clip = F::from_f64(OPTIMAL_RATIO_CLIP);
+    let mut weights = [F::ZERO; N];
+    for (w, ((&a, &g), &c)) in weights.iter_mut().zip(alpha.iter().zip(&g).zip(costs)) {
+        let denominator = c * variance + total_cost * mu_sq;
+        let ratio = if denominator > F::ZERO {
+            g * total_cost / denominator
+        } else {
+            clip
+        };
+        let ratio = if ratio > clip {
+            clip
+        } else if ratio * clip < F::ONE {
+            F::ONE / clip
+        } else {
+            ratio
+        };
+        // The step acts on the weight above the floor, ŵ = (α − floor) / spare.
+        let above = if spare > F::ZERO {
+            ((a - floor) / spare).max(F::ZERO)
+        } else {
+            F::ONE
+        };
+        *w = above * ratio * ratio;
+    }
+    let next = normalise(weights).ok_or(Error::NoInformation)?;
+    Ok(next.floored(floor, spare))
+}
+
+/// The running means of the gradient terms `(f/q)² p_i / q` over the `count`
+/// samples recorded since the last update of `α`, with one more sample of
+/// contribution `ratio = f/q` added; [`Error::Overflow`] if a term is not finite.
+///
+/// The count saturates at `u16::MAX`; past it the means become exponential
+/// moving averages with weight `1/65535`, which keeps the state small and only
+/// matters between updates more than 65 535 samples apart.
+pub(crate) fn push_gradient<const N: usize, F: Float>(
+    means: &[F; N],
+    count: u16,
+    ratio: F,
+    q: F,
+    pdfs: &[F; N],
+) -> Result<([F; N], u16), Error> {
+    let count = count.saturating_add(1);
+    let weight = F::ONE / F::from_u32(u32::from(count));
+    let scaled = ratio * ratio / q;
+    let mut next = *means;
+    for (m, &p) in next.iter_mut().zip(pdfs) {
+        let term = scaled * p;
+        if !term.is_finite() {
+            return Err(Error::Overflow);
+        }
+        *m = *m + (term - *m) * weight;
+    }
+    Ok((next, count))
+}
