@@ -281,26 +281,36 @@ impl<F: Float> RunningEstimate<F> {
             return Err(Error::InvalidEstimate);
         }
         let n = F::from_u64(estimate.samples);
+        let weighted_variance = n * n * estimate.variance();
+        // A finite standard error must not turn into an infinite one.
+        if !weighted_variance.is_finite() && estimate.standard_error.is_finite() {
+            return Err(Error::Overflow);
+        }
         let other = RunningEstimate {
             samples: estimate.samples,
             weighted_sum: n * estimate.value,
-            weighted_variance: n * n * estimate.variance(),
+            weighted_variance,
             batches: 1,
         };
         self.merge(&other)
     }
 
     /// Combines another running estimate (of another worker, say) into this one.
+    /// [`Error::Overflow`] if a running sum would overflow; nothing changes then.
     pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
         let weighted_sum = self.weighted_sum + other.weighted_sum;
         if !weighted_sum.is_finite() || weighted_sum.is_nan() {
+            return Err(Error::Overflow);
+        }
+        let weighted_variance = self.weighted_variance + other.weighted_variance;
+        if !weighted_variance.is_finite() && self.weighted_variance.is_finite() && other.weighted_variance.is_finite() {
             return Err(Error::Overflow);
         }
         let samples = self.samples.checked_add(other.samples).ok_or(Error::Overflow)?;
         *self = RunningEstimate {
             samples,
             weighted_sum,
-            weighted_variance: self.weighted_variance + other.weighted_variance,
+            weighted_variance,
             batches: self.batches.saturating_add(other.batches),
         };
         Ok(())
