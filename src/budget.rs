@@ -143,7 +143,8 @@ fn give_rest<const N: usize, F: Float>(counts: &mut [u32; N], alpha: &[F; N], re
 ///
 /// The number of mixture samples the budget buys is `T = C / Σ α_i c_i`; the
 /// counts are `⌊α_i T⌋`, then single samples are added by largest remainder
-/// while they still fit. So `N_i ≤ α_i T` up to rounding and
+/// while they still fit. So `N_i < α_i T + 1` up to rounding (a technique may
+/// get the one sample its remainder asks for: `N_i ≤ α_i T` does not hold) and
 /// `N_i > α_i T − 1` whenever the leftover budget could pay for it.
 ///
 /// [`Error::InvalidBudget`] for a NaN, infinite or negative budget,
