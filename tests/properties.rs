@@ -1416,7 +1416,7 @@ fn permutation_exact<const N: usize>(techniques: [Dyadic; N], perm: &[usize], fl
     let pairs = techniques.map(dyadic_technique);
     let moments = pairs.map(|p| p.0);
     let costs = pairs.map(|p| p.1);
-    for rule in Rule::ALL {
+    for rule in Rule::MOMENT_RULES {
         if rule == Rule::MEqEfficient {
             continue; // iterates with inexact sums: see `permutation_within_rounding`
         }
@@ -1446,7 +1446,7 @@ fn permutation_within_rounding<const N: usize>(
     perm: &[usize],
     floor: f64,
 ) -> Result<(), TestCaseError> {
-    for rule in Rule::ALL {
+    for rule in Rule::MOMENT_RULES {
         let a = allocate(rule, &moments, &costs, floor)?;
         let b = allocate(rule, &permute(&moments, perm), &permute(&costs, perm), floor)?;
         let a = permute(a.as_array(), perm);
@@ -1655,8 +1655,8 @@ fn permutation_in_the_stream<const N: usize>(
         steps,
         |t, f, p| (inverse[t], f, permute(&p, perm)),
         |a, b| {
-            for j in 0..N {
-                prop_assert_eq!(b.samples()[j], a.samples()[perm[j]]);
+            for (j, &from) in perm.iter().enumerate() {
+                prop_assert_eq!(b.samples()[j], a.samples()[from]);
             }
             let iteration = MEQ_EFFICIENT_ITERATIONS as f64 * (2.0 * N as f64 + 4.0) * EPS;
             let tolerance = rounding_tolerance(a) + iteration;
@@ -1745,6 +1745,8 @@ fn invalid_field(rule: Rule, m: &TechniqueMoments) -> bool {
         Rule::MEq => bad(m.m_eq),
         Rule::InverseSecondMoment => bad(m.second_moment),
         Rule::MEqEfficient => bad(m.m_eq) || !m.mu_eq.is_finite(),
+        // Not a function of moments: refused after the floor and cost checks.
+        Rule::Optimal => false,
     }
 }
 
@@ -1763,7 +1765,7 @@ fn allocate_is_total<const N: usize>(
         match result {
             Ok(m) => {
                 prop_assert!(
-                    floor_ok && bad_cost.is_none() && bad_moment.is_none(),
+                    rule != Rule::Optimal && floor_ok && bad_cost.is_none() && bad_moment.is_none(),
                     "{rule:?} accepted {moments:?}"
                 );
                 check_alpha(m.as_array(), floor)?;
@@ -1773,6 +1775,8 @@ fn allocate_is_total<const N: usize>(
                     Error::InvalidFloor
                 } else if let Some(technique) = bad_cost {
                     Error::InvalidCost { technique }
+                } else if rule == Rule::Optimal {
+                    Error::RequiresSamples
                 } else if let Some(technique) = bad_moment {
                     Error::InvalidMoments { technique }
                 } else {
