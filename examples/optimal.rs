@@ -1,0 +1,53 @@
+//! Issue 6's measurement: realised `N·Var` of the adaptive one-sample
+//! estimator at `N = 10⁴` samples (warm-up included) under `Rule::Optimal`,
+//! beside `MEq` and `Equal` from the same seeds, on SPEC Examples 1–3, and the
+//! cost-aware form on Example 1 (`C_T · N·Var`).
+//!
+//! `cargo run --release --example optimal [RUNS]` (default 1000 runs)
+
+#[path = "../tests/common/adaptive_runs.rs"]
+mod adaptive_runs;
+#[path = "../tests/common/spec.rs"]
+mod spec;
+
+use adaptive_runs::{measure, FLOOR, SAMPLES, UPDATE_EVERY};
+use misalloc::Rule;
+use spec::Example;
+
+fn main() {
+    let runs = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1000);
+    println!("Rule::Optimal (issue 6): realised N·Var at N = {SAMPLES}, {runs} seeded runs, update every {UPDATE_EVERY}, floor {FLOOR}");
+    println!(
+        "{:<22} {:>18} {:>18} {:>18} {:>8}",
+        "setting", "Optimal", "MEq", "Equal", "target"
+    );
+    let unit = [1.0; 3];
+    for (example, costs, target, label) in [
+        (Example::One, unit, 25.0, "Example 1, N·Var"),
+        (Example::Two, unit, 4.61, "Example 2, N·Var"),
+        (Example::Three, unit, 1.34, "Example 3, N·Var"),
+        (Example::One, spec::COSTS, 32.0, "Example 1, C_T·N·Var"),
+    ] {
+        let cell = |rule| {
+            let m = measure(example, rule, costs, runs);
+            let scale = if costs == unit { 1.0 } else { m.cost_per_sample };
+            (m.n_var * scale, m.n_var_se * scale)
+        };
+        let (o, os) = cell(Rule::Optimal);
+        let (m, ms) = cell(Rule::MEq);
+        let (e, es) = cell(Rule::Equal);
+        let verdict = if o + 2.0 * os <= target {
+            "met"
+        } else if o - 2.0 * os > target {
+            "MISSED"
+        } else {
+            "within 2 SE"
+        };
+        println!(
+            "{label:<22} {:>18} {:>18} {:>18} {target:>8}  {verdict}",
+            format!("{o:.3} ± {os:.3}"),
+            format!("{m:.3} ± {ms:.3}"),
+            format!("{e:.3} ± {es:.3}")
+        );
+    }
+}

@@ -1,0 +1,180 @@
+//! Rule::Optimal: the pure step with exact (quadrature) gradients converges to
+//! the optima SPEC and issue 6 state, and the streaming rule behaves.
+
+#![allow(clippy::needless_range_loop)]
+
+mod common;
+
+use common::spec::{self, Example};
+use misalloc::{optimal_step, Config, Error, Mixture, Rule, SampleAllocator, Update};
+
+/// Exact `G_i = ∫ f² p_i / q_α²` by quadrature.
+fn exact_gradient(example: Example, alpha: &[f64; 3]) -> [f64; 3] {
+    let q = |x: f64| spec::pdfs(x).iter().zip(alpha).map(|(p, a)| p * a).sum::<f64>();
+    core::array::from_fn(|i| spec::integrate_domain(|x| example.f(x).powi(2) * spec::pdfs(x)[i] / q(x).powi(2)))
+}
+
+/// Iterates the exact step from equal α; returns the objective along the way.
+fn iterate(example: Example, costs: &[f64; 3], steps: usize) -> (Mixture<3>, Vec<f64>) {
+    let mu = spec::integrate_domain(|x| example.f(x));
+    let mut alpha = Mixture::<3>::equal();
+    let mut objective = Vec::new();
+    for _ in 0..steps {
+        let a = alpha.as_array();
+        let cost: f64 = a.iter().zip(costs).map(|(a, c)| a * c).sum();
+        objective.push(cost * spec::v1_one_sample(example, a));
+        alpha = optimal_step(&alpha, &exact_gradient(example, a), mu, costs, 0.0).unwrap();
+    }
+    (alpha, objective)
+}
+
+#[test]
+fn exact_steps_reach_the_minimum_variance_of_example_1() {
+    // Issue 6: V1 = 22.71 at α ≈ (0, .901, .099), printed to four digits (so
+    // within 0.005). The optimum lies on the boundary (α_1 = 0), where
+    // multiplicative steps converge sublinearly: 1000 exact steps are needed.
+    let (alpha, objective) = iterate(Example::One, &[1.0; 3], 1000);
+    let last = *objective.last().unwrap();
+    assert!((last - 22.71).abs() < 0.005, "{last}");
+    let a = alpha.as_array();
+    assert!(
+        a[0] < 0.01 && (a[1] - 0.901).abs() < 0.01 && (a[2] - 0.099).abs() < 0.01,
+        "{a:?}"
+    );
+}
+
+#[test]
+fn exact_steps_find_the_zero_variance_mixture_of_example_3() {
+    // f = p_1 Z_1 + p_2 Z_2 + p_3 Z_3, so q at α* = Z / ΣZ is proportional
+    // to f and V1(α*) = 0. Ten exact steps take V1 from Equal's 13.35 below
+    // 1e-4; α then creeps along a valley so flat that V1 barely changes, so
+    // α is only near α* (within 0.03), which is what V1 < 1e-4 implies here.
+    let (alpha, objective) = iterate(Example::Three, &[1.0; 3], 10);
+    assert!((objective[0] - 13.354).abs() < 1e-3, "{objective:?}");
+    assert!(*objective.last().unwrap() < 1e-4, "{objective:?}");
+    let z = [spec::z1(), spec::z2(), spec::z3()];
+    let total: f64 = z.iter().sum();
+    for i in 0..3 {
+        assert!(
+            (alpha.as_array()[i] - z[i] / total).abs() < 0.03,
+            "{:?}",
+            alpha.as_array()
+        );
+    }
+}
+
+#[test]
+fn exact_steps_reach_the_minimum_variance_of_example_2() {
+    // Issue 6: the optimum of Example 2 is 4.195.
+    let (_, objective) = iterate(Example::Two, &[1.0; 3], 400);
+    let last = *objective.last().unwrap();
+    assert!((last - 4.195).abs() < 0.005, "{last}");
+}
+
+#[test]
+fn exact_cost_aware_steps_reach_the_minimum_cost_times_variance() {
+    // Issue 6: min (Σ α_i c_i) V1 on Example 1 is 26.68, technique 1 alone.
+    let (alpha, objective) = iterate(Example::One, &spec::COSTS, 400);
+    let last = *objective.last().unwrap();
+    assert!((last - 26.68).abs() < 0.05, "{last}");
+    assert!(alpha.as_array()[0] > 0.98, "{:?}", alpha.as_array());
+}
+
+#[test]
+fn exact_steps_never_increase_the_objective_on_the_spec_examples() {
+    // Douc et al. prove monotone decrease for exponent 1 and equal costs; the
+    // crate steps with exponent 2 and a clip, which this checks on SPEC's
+    // examples (a check of the heuristic there, not a proof). 1e-12 relative
+    // allows for quadrature rounding once the objective is flat.
+    for example in Example::ALL {
+        for costs in [[1.0; 3], spec::COSTS] {
+            let (_, objective) = iterate(example, &costs, 100);
+            for w in objective.windows(2) {
+                assert!(w[1] <= w[0] * (1.0 + 1e-12) + 1e-12, "{example:?} {costs:?}: {w:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_step_keeps_the_floor_and_refuses_bad_input() {
+    let alpha = Mixture::<3>::equal();
+    let g = [1.0, 2.0, 3.0];
+    let next = optimal_step(&alpha, &g, 1.0, &[1.0; 3], 0.1).unwrap();
+    assert!(next.as_array().iter().all(|&a| a >= 0.1));
+    assert_eq!(
+        optimal_step(&alpha, &[1.0, f64::NAN, 1.0], 1.0, &[1.0; 3], 0.0),
+        Err(Error::InvalidMoments { technique: 1 })
+    );
+    assert_eq!(
+        optimal_step(&alpha, &[1.0, -1.0, 1.0], 1.0, &[1.0; 3], 0.0),
+        Err(Error::InvalidMoments { technique: 1 })
+    );
+    assert_eq!(
+        optimal_step(&alpha, &[0.0; 3], 0.0, &[1.0; 3], 0.0),
+        Err(Error::NoInformation)
+    );
+    assert_eq!(
+        optimal_step(&alpha, &g, 1.0, &[1.0, 0.0, 1.0], 0.0),
+        Err(Error::InvalidCost { technique: 1 })
+    );
+    assert_eq!(optimal_step(&alpha, &g, 1.0, &[1.0; 3], 0.5), Err(Error::InvalidFloor));
+    // From equal weights, r = G/J = (≈3, ≈3e-9, ≈3e-9): the small ratios are
+    // clipped to 1/4, so α_0/α_1 = (3 / (1/4))² = 144 rather than ≈1e18.
+    let skewed = optimal_step(&alpha, &[1e9, 1.0, 1.0], 1.0, &[1.0; 3], 0.0).unwrap();
+    let a = skewed.as_array();
+    let clip = misalloc::OPTIMAL_RATIO_CLIP;
+    let r0 = 3.0 * 1e9 / (1e9 + 2.0);
+    assert!((a[0] / a[1] - (r0 * clip).powi(2)).abs() < 1e-9, "{a:?}");
+}
+
+#[test]
+fn the_streaming_rule_waits_for_samples_and_resets_its_window() {
+    let mut mis = SampleAllocator::<2>::new(Config::new(Rule::Optimal).warmup(2).floor(0.0)).unwrap();
+    // Two techniques on [0, 1]: p_1 = 1, p_2 = 2x; f = 2x = p_2.
+    let mut k = 0u32;
+    let mut draw = |mis: &mut SampleAllocator<2>| {
+        k += 1;
+        let u = (f64::from(k % 997) + 0.5) / 997.0;
+        let i = mis.select((f64::from(k % 89) + 0.5) / 89.0);
+        let x = if i == 0 { u } else { u.sqrt() };
+        mis.record(i, 2.0 * x, &[1.0, 2.0 * x]).unwrap();
+    };
+    assert_eq!(mis.update(), Update::WarmingUp);
+    for _ in 0..64 {
+        draw(&mut mis);
+    }
+    assert_eq!(mis.update(), Update::Updated);
+    // The window was emptied by the update: no new samples, no new step.
+    assert_eq!(mis.update(), Update::NoInformation);
+    for _ in 0..20 {
+        for _ in 0..256 {
+            draw(&mut mis);
+        }
+        mis.update();
+    }
+    assert!(mis.alpha()[1] > 0.9, "{:?}", mis.alpha());
+}
+
+#[test]
+fn adaptive_optimal_meets_the_issue_6_targets() {
+    // Issue 6's targets for the realised N·Var (C_T·N·Var with costs) at
+    // N = 10⁴ samples, warm-up included, over at least 300 seeded runs. 400
+    // runs here (the example runs 1000); the claim checked is the issue's, on
+    // the realised numbers. The SE of each figure (printed) is about 5 % of
+    // it; the margins to the targets are 3 to 20 SE (BENCHMARKS.md).
+    use common::adaptive_runs::measure;
+    for (example, costs, target) in [
+        (Example::One, [1.0; 3], 25.0),
+        (Example::Two, [1.0; 3], 4.61),
+        (Example::Three, [1.0; 3], 1.34),
+        (Example::One, spec::COSTS, 32.0),
+    ] {
+        let m = measure(example, Rule::Optimal, costs, 400);
+        let scale = if costs == [1.0; 3] { 1.0 } else { m.cost_per_sample };
+        let (value, se) = (m.n_var * scale, m.n_var_se * scale);
+        println!("{example:?} costs {costs:?}: {value:.3} ± {se:.3} (target {target})");
+        assert!(value <= target, "{example:?} {costs:?}: {value} ± {se} > {target}");
+        assert!(value.is_finite() && se.is_finite());
+    }
+}
