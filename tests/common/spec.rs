@@ -95,6 +95,15 @@ impl Example {
     /// All three, in order.
     pub const ALL: [Example; 3] = [Example::One, Example::Two, Example::Three];
 
+    /// Its number in SPEC §6: 1, 2 or 3.
+    pub fn number(self) -> usize {
+        match self {
+            Example::One => 1,
+            Example::Two => 2,
+            Example::Three => 3,
+        }
+    }
+
     /// The integrand.
     pub fn f(self, x: f64) -> f64 {
         if !(A..=B).contains(&x) {
@@ -347,19 +356,25 @@ pub fn v1_one_sample(example: Example, alpha: &[f64; 3]) -> f64 {
 }
 
 /// Exact multi-sample balance variance `V1 = ∫ f²/q_α − Σ μ_i²/α_i` (eq. 13), by quadrature.
-#[allow(clippy::needless_range_loop)] // i indexes alpha and the pdfs alike
+///
+/// A technique with `α_i = 0` draws no sample and contributes nothing: its
+/// term `μ_i²/α_i = α_i (∫ p_i f / q_α)²` tends to 0 with `α_i`.
 pub fn v1_multi_balance(example: Example, alpha: &[f64; 3]) -> f64 {
     let q = |x: f64| pdfs(x).iter().zip(alpha).map(|(p, a)| p * a).sum::<f64>();
     let second = integrate_domain(|x| example.f(x).powi(2) / q(x));
     let mut parts = 0.0;
     for (i, &a) in alpha.iter().enumerate() {
+        if a == 0.0 {
+            continue;
+        }
         let mu_i = integrate_domain(|x| a * pdfs(x)[i] * example.f(x) / q(x));
         parts += mu_i * mu_i / a;
     }
     second - parts
 }
 
-/// Exact multi-sample equal-weight variance `V1 = Σ σ²_i,eq / α_i` (eq. 21), by quadrature.
+/// Exact multi-sample equal-weight variance `V1 = Σ σ²_i,eq / α_i` (eq. 21), by quadrature
+/// (`+∞` when some `α_i = 0`: the estimator needs a sample of every technique).
 pub fn v1_equal_weights(example: Example, alpha: &[f64; 3]) -> f64 {
     let s = |x: f64| pdfs(x).iter().sum::<f64>();
     (0..3)
