@@ -1,0 +1,471 @@
+//! The computation behind `cargo run --release --example paper`, with no I/O:
+//! exact moments, α and variances by quadrature, and the adaptive runs through
+//! the public API of `misalloc`, the way a user's sampling loop drives it.
+//!
+//! Shared with `tests/paper.rs` by `#[path]`. It expects a sibling module
+//! `spec` (`tests/common/spec.rs`) at the crate root that includes it.
+#![allow(dead_code)]
+
+use super::spec::{self, Example, COSTS};
+use misalloc::{allocate, unit_interval, Config, Error, Rule, RunningEstimate, SampleAllocator, TechniqueMoments};
+use rand_core::{Rng, SeedableRng};
+use rand_xorshift::XorShiftRng;
+use rayon::prelude::*;
+
+/// One row of the paper's tables: a rule, with or without the costs.
+#[derive(Clone, Copy, Debug)]
+pub struct Case {
+    /// How the paper writes it.
+    pub label: &'static str,
+    /// The crate's rule.
+    pub rule: Rule,
+    /// Whether the rule sees the costs `c = (1, 6.24, 3.28)` (else unit costs).
+    pub with_costs: bool,
+}
+
+/// Every rule of SPEC §3 as the paper's tables list them; `eq. 49` is
+/// [`Rule::MEqEfficient`] (with equal costs it is `M_eq` itself, so only the
+/// cost-aware form is a row of its own).
+pub const CASES: [Case; 10] = [
+    case("Equal", Rule::Equal, false),
+    case("1/v", Rule::InverseVariance, false),
+    case("1/(c v)", Rule::InverseVariance, true),
+    case("σ_eq", Rule::SigmaEq, false),
+    case("σ_eq/√c", Rule::SigmaEq, true),
+    case("1/m²", Rule::InverseSecondMoment, false),
+    case("1/(c m²)", Rule::InverseSecondMoment, true),
+    case("M_eq", Rule::MEq, false),
+    case("M_eq/√c", Rule::MEq, true),
+    case("eq. 49", Rule::MEqEfficient, true),
+];
+
+const fn case(label: &'static str, rule: Rule, with_costs: bool) -> Case {
+    Case {
+        label,
+        rule,
+        with_costs,
+    }
+}
+
+impl Case {
+    /// The costs the rule sees.
+    pub fn rule_costs(&self) -> [f64; 3] {
+        if self.with_costs {
+            COSTS
+        } else {
+            [1.0; 3]
+        }
+    }
+
+    /// SPEC §6's row for this case, if SPEC lists it.
+    pub fn spec_row(&self, example: Example) -> Option<spec::TableRow> {
+        spec::table()
+            .into_iter()
+            .find(|r| r.example == example && r.rule == self.rule && r.with_costs == self.with_costs)
+    }
+
+    /// SPEC's α for this case, if SPEC lists it (the eq. 49 fixed point only for Example 1).
+    pub fn spec_alpha(&self, example: Example) -> Option<[f64; 3]> {
+        if self.rule == Rule::MEqEfficient {
+            return (example == Example::One).then_some(spec::MEQ_EFFICIENT_EXAMPLE_1);
+        }
+        self.spec_row(example).map(|r| r.alpha)
+    }
+}
+
+/// The three estimators of SPEC §4.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Estimator {
+    /// One-sample balance heuristic, eq. 27.
+    OneSample,
+    /// Multi-sample balance heuristic, eq. 12.
+    MultiBalance,
+    /// Multi-sample equal weights, eq. 19.
+    EqualWeights,
+}
+
+impl Estimator {
+    /// All three, in table order.
+    pub const ALL: [Estimator; 3] = [Estimator::OneSample, Estimator::MultiBalance, Estimator::EqualWeights];
+
+    /// A short name.
+    pub fn label(self) -> &'static str {
+        match self {
+            Estimator::OneSample => "one-sample balance (eq. 27)",
+            Estimator::MultiBalance => "multi-sample balance (eq. 12)",
+            Estimator::EqualWeights => "multi-sample equal weights (eq. 19)",
+        }
+    }
+
+    /// The column index in [`ExactCase::v1`] and [`CaseSummary::curves`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// SPEC's exact `V1` of this estimator in a SPEC row.
+    pub fn spec_v1(self, row: &spec::TableRow) -> f64 {
+        match self {
+            Estimator::OneSample => row.v1_one,
+            Estimator::MultiBalance => row.v1_mb,
+            Estimator::EqualWeights => row.v1_ew,
+        }
+    }
+}
+
+/// `∫ g` over the domain, by the shared quadrature.
+fn quad(g: impl Fn(f64) -> f64) -> f64 {
+    spec::integrate_domain(g)
+}
+
+/// Whether `∫ f²/p_k` diverges: `p_k` vanishes at an end of the domain where
+/// `f` does not. A smooth pdf is then at most `L |x − e|` near that end `e`,
+/// so `f²/p_k ≥ c / |x − e|`, which is not integrable. (Example 3: `p_3 ∝ sin x`
+/// at `x = π`.) Quadrature cannot see this: its nodes avoid the end points.
+/// "Vanishes" is relative to the function's largest value on the domain, so
+/// that `sin π ≈ 1.2e-16` in floating point counts as zero.
+fn second_moment_diverges(example: Example, k: usize) -> bool {
+    let grid = || (0..=64).map(|j| spec::A + (spec::B - spec::A) * j as f64 / 64.0);
+    let pdf_peak = grid().map(|x| spec::pdfs(x)[k]).fold(0.0, f64::max);
+    let f_peak = grid().map(|x| example.f(x).abs()).fold(0.0, f64::max);
+    [spec::A, spec::B]
+        .into_iter()
+        .any(|e| spec::pdfs(e)[k] <= 1e-12 * pdf_peak && example.f(e).abs() > 1e-12 * f_peak)
+}
+
+/// The exact moments of SPEC §2 for the three techniques, by quadrature.
+pub fn exact_moments(example: Example) -> [TechniqueMoments; 3] {
+    let sum = |x: f64| spec::pdfs(x).iter().sum::<f64>();
+    let mu = quad(|x| example.f(x));
+    core::array::from_fn(|k| {
+        let mu_eq = quad(|x| spec::pdfs(x)[k] * example.f(x) / sum(x));
+        let m2_eq = quad(|x| spec::pdfs(x)[k] * (example.f(x) / sum(x)).powi(2));
+        let second_moment = if second_moment_diverges(example, k) {
+            f64::INFINITY
+        } else {
+            quad(|x| example.f(x).powi(2) / spec::pdfs(x)[k])
+        };
+        TechniqueMoments {
+            mu_eq,
+            sigma_eq: (m2_eq - mu_eq * mu_eq).sqrt(),
+            m_eq: m2_eq.sqrt(),
+            // Every technique covers the support of f, so each is unbiased.
+            mu,
+            second_moment,
+            variance: second_moment - mu * mu,
+        }
+    })
+}
+
+/// What quadrature says about one case: the rule's α at the exact moments and
+/// the exact variances of SPEC §4 at that α.
+#[derive(Clone, Copy, Debug)]
+pub struct ExactCase {
+    /// The rule's mixture at the exact moments, no floor.
+    pub alpha: [f64; 3],
+    /// Exact `V1` of each [`Estimator`] at `alpha`.
+    pub v1: [f64; 3],
+    /// The expected cost of one sample, `Σ α_i c_i` with `c = (1, 6.24, 3.28)`.
+    pub unit_cost: f64,
+}
+
+/// The exact α and variances of `case` on `example`.
+pub fn exact_case(example: Example, case: &Case, moments: &[TechniqueMoments; 3]) -> Result<ExactCase, Error> {
+    let alpha = *allocate(case.rule, moments, &case.rule_costs(), 0.0)?.as_array();
+    Ok(ExactCase {
+        alpha,
+        v1: [
+            spec::v1_one_sample(example, &alpha),
+            spec::v1_multi_balance(example, &alpha),
+            spec::v1_equal_weights(example, &alpha),
+        ],
+        unit_cost: alpha.iter().zip(&COSTS).map(|(a, c)| a * c).sum(),
+    })
+}
+
+/// How the adaptive runs are made.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// Sample counts at which the estimate is read and `α` is updated; the
+    /// last one is the `N` of the tables.
+    pub checkpoints: Vec<u32>,
+    /// Independent seeded runs per case and sampling loop.
+    pub runs: usize,
+    /// The defensive floor of [`Config::floor`].
+    pub floor: f64,
+    /// The warm-up of [`Config::warmup`].
+    pub warmup: u64,
+    /// Run `r` uses the seed of run number `first_run + r`: another value
+    /// repeats the experiment on fresh samples.
+    pub first_run: u64,
+}
+
+impl Plan {
+    /// The main demonstration: N from 35 to 5000, 1000 runs.
+    pub fn full() -> Self {
+        Plan {
+            checkpoints: geometric(35, 5000, 30),
+            runs: 1000,
+            floor: 0.0,
+            warmup: misalloc::DEFAULT_WARMUP,
+            first_run: 0,
+        }
+    }
+
+    /// A run of a few seconds: N from 35 to 1000, 100 runs.
+    pub fn quick() -> Self {
+        Plan {
+            checkpoints: geometric(35, 1000, 16),
+            runs: 100,
+            floor: 0.0,
+            warmup: misalloc::DEFAULT_WARMUP,
+            first_run: 0,
+        }
+    }
+
+    /// The `N` of the tables.
+    pub fn samples(&self) -> u32 {
+        self.checkpoints.last().copied().unwrap_or(0)
+    }
+}
+
+/// About `points` sample counts spaced evenly in `log N` from `first` to `last`.
+pub fn geometric(first: u32, last: u32, points: usize) -> Vec<u32> {
+    let ratio = (f64::from(last) / f64::from(first)).powf(1.0 / (points.max(2) - 1) as f64);
+    let mut out: Vec<u32> = (0..points)
+        .map(|k| (f64::from(first) * ratio.powi(k as i32)).round() as u32)
+        .collect();
+    if let Some(end) = out.last_mut() {
+        *end = last;
+    }
+    out.dedup();
+    out
+}
+
+/// Which sampling loop a run uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Loop {
+    /// One technique per sample, drawn with probability `α` ([`SampleAllocator::select_rng`]).
+    OneSample,
+    /// Batches with counts `N_i ≈ α_i n` ([`SampleAllocator::plan_batch`]),
+    /// evaluated by both multi-sample estimators.
+    MultiSample,
+}
+
+/// The seed of one run: distinct for every example, case, loop and run.
+pub fn seed(example: Example, case: usize, sampling: Loop, run: u64) -> u64 {
+    let lane = (example.number() as u64 * 16 + case as u64) * 2 + sampling as u64;
+    (lane << 32) ^ run
+}
+
+/// What one run saw at each checkpoint.
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    /// The running estimate at each checkpoint: the one-sample balance estimate
+    /// for [`Loop::OneSample`], the multi-sample balance estimate for
+    /// [`Loop::MultiSample`].
+    pub value: Vec<f64>,
+    /// The running equal-weight estimate ([`Loop::MultiSample`] only).
+    pub equal_weights: Vec<f64>,
+    /// The summed cost `Σ c_i` of the samples drawn up to each checkpoint.
+    pub cost: Vec<f64>,
+    /// `α` after the last update.
+    pub alpha: [f64; 3],
+}
+
+/// One technique's sample: `x`, `f(x)` and every pdf at `x`.
+fn draw<R: Rng>(example: Example, technique: usize, rng: &mut R) -> (f64, [f64; 3]) {
+    let x = spec::sample(technique, unit_interval(rng.next_u64()));
+    (example.f(x), spec::pdfs(x))
+}
+
+fn config(case: &Case, plan: &Plan) -> Config<3> {
+    Config::new(case.rule)
+        .costs(case.rule_costs())
+        .floor(plan.floor)
+        .warmup(plan.warmup)
+}
+
+/// One adaptive one-sample run: select, sample, record; read the estimate and
+/// update `α` at every checkpoint.
+pub fn one_sample_run(example: Example, case: &Case, plan: &Plan, seed: u64) -> Result<Trace, Error> {
+    let mut mis = SampleAllocator::<3>::new(config(case, plan))?;
+    let mut rng = XorShiftRng::seed_from_u64(seed);
+    let mut trace = Trace::default();
+    let (mut n, mut cost) = (0u32, 0.0);
+    for &stop in &plan.checkpoints {
+        while n < stop {
+            let i = mis.select_rng(&mut rng);
+            let (f, pdfs) = draw(example, i, &mut rng);
+            mis.record(i, f, &pdfs)?;
+            cost += COSTS[i];
+            n += 1;
+        }
+        trace.value.push(mis.estimate().map_or(f64::NAN, |e| e.value));
+        trace.cost.push(cost);
+        mis.update();
+    }
+    trace.alpha = *mis.alpha();
+    Ok(trace)
+}
+
+/// One adaptive multi-sample run: each stretch between checkpoints is one
+/// batch planned from the current `α` (at least one sample per technique, as
+/// the equal-weight estimator needs); both estimators combine their batch
+/// estimates weighted by sample count ([`RunningEstimate`]).
+pub fn multi_sample_run(example: Example, case: &Case, plan: &Plan, seed: u64) -> Result<Trace, Error> {
+    let mut mis = SampleAllocator::<3>::new(config(case, plan))?;
+    let mut rng = XorShiftRng::seed_from_u64(seed);
+    let mut trace = Trace::default();
+    let (mut balance, mut equal) = (RunningEstimate::new(), RunningEstimate::new());
+    let (mut n, mut cost) = (0u32, 0.0);
+    for &stop in &plan.checkpoints {
+        let mut batch = mis.plan_batch(stop - n, 1);
+        let planned = *batch.planned();
+        for (i, &count) in planned.iter().enumerate() {
+            for _ in 0..count {
+                let (f, pdfs) = draw(example, i, &mut rng);
+                mis.record_batch(&mut batch, i, f, &pdfs)?;
+            }
+            cost += f64::from(count) * COSTS[i];
+        }
+        balance.add(&batch.balance()?)?;
+        equal.add(&batch.equal_weights()?)?;
+        n = stop;
+        trace.value.push(balance.estimate().map_or(f64::NAN, |e| e.value));
+        trace.equal_weights.push(equal.estimate().map_or(f64::NAN, |e| e.value));
+        trace.cost.push(cost);
+        mis.update();
+    }
+    trace.alpha = *mis.alpha();
+    Ok(trace)
+}
+
+/// Mean, variance and the standard error of that variance over runs.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Spread {
+    /// The mean over runs.
+    pub mean: f64,
+    /// The sample variance `s²` over runs (`R − 1` denominator).
+    pub variance: f64,
+    /// The standard error of `s²`, `√((m4 − s⁴) / R)` with `m4` the fourth
+    /// central sample moment.
+    pub variance_se: f64,
+    /// The standard error of the mean, `s / √R`.
+    pub mean_se: f64,
+}
+
+/// The [`Spread`] of `xs` (two passes, so no cancellation).
+pub fn spread(xs: &[f64]) -> Spread {
+    let r = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / r;
+    let m2 = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>();
+    let m4 = xs.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / r;
+    let variance = m2 / (r - 1.0);
+    Spread {
+        mean,
+        variance,
+        variance_se: ((m4 - variance * variance).max(0.0) / r).sqrt(),
+        mean_se: (variance / r).sqrt(),
+    }
+}
+
+/// One estimator of one case, at every checkpoint.
+#[derive(Clone, Debug, Default)]
+pub struct Curve {
+    /// The spread of the estimate over runs at each checkpoint.
+    pub spread: Vec<Spread>,
+    /// The mean cost per sample up to each checkpoint.
+    pub unit_cost: Vec<f64>,
+}
+
+impl Curve {
+    /// `N·Var` and its standard error at checkpoint `k` of `plan`.
+    pub fn n_var(&self, plan: &Plan, k: usize) -> (f64, f64) {
+        let n = f64::from(plan.checkpoints[k]);
+        (n * self.spread[k].variance, n * self.spread[k].variance_se)
+    }
+
+    /// Inefficiency `(cost per sample) · N·Var` and its standard error at
+    /// checkpoint `k` (the mean cost per sample is treated as exact: its
+    /// relative error, about `1/√(R N)`, is far below that of the variance).
+    pub fn inefficiency(&self, plan: &Plan, k: usize) -> (f64, f64) {
+        let (v, se) = self.n_var(plan, k);
+        (self.unit_cost[k] * v, self.unit_cost[k] * se)
+    }
+}
+
+/// Everything the tables and plots need about one case on one example.
+#[derive(Clone, Debug)]
+pub struct CaseSummary {
+    /// The example.
+    pub example: Example,
+    /// The index of the case in [`CASES`].
+    pub case: usize,
+    /// Quadrature's α and variances.
+    pub exact: ExactCase,
+    /// One [`Curve`] per [`Estimator`].
+    pub curves: [Curve; 3],
+    /// `α` learned by the one-sample runs after `N` samples: spread over runs.
+    pub alpha: [Spread; 3],
+}
+
+fn curve(traces: &[Trace], value: impl Fn(&Trace) -> &Vec<f64>, checkpoints: &[u32]) -> Curve {
+    let mut out = Curve::default();
+    for (k, &n) in checkpoints.iter().enumerate() {
+        let xs: Vec<f64> = traces.iter().map(|t| value(t)[k]).collect();
+        out.spread.push(spread(&xs));
+        let cost = traces.iter().map(|t| t.cost[k]).sum::<f64>() / traces.len() as f64;
+        out.unit_cost.push(cost / f64::from(n));
+    }
+    out
+}
+
+/// Runs every run of one case (in parallel over runs; the result does not
+/// depend on the thread count: each run has its own seed and results are
+/// combined in run order). `tick` is called once per finished run.
+pub fn run_case(
+    example: Example,
+    case: usize,
+    moments: &[TechniqueMoments; 3],
+    plan: &Plan,
+    tick: &(dyn Fn() + Sync),
+) -> Result<CaseSummary, Error> {
+    let c = &CASES[case];
+    let exact = exact_case(example, c, moments)?;
+    let runs = |sampling: Loop| -> Result<Vec<Trace>, Error> {
+        (0..plan.runs)
+            .into_par_iter()
+            .map(|r| {
+                let s = seed(example, case, sampling, plan.first_run + r as u64);
+                let trace = match sampling {
+                    Loop::OneSample => one_sample_run(example, c, plan, s),
+                    Loop::MultiSample => multi_sample_run(example, c, plan, s),
+                };
+                tick();
+                trace
+            })
+            .collect()
+    };
+    let one = runs(Loop::OneSample)?;
+    let multi = runs(Loop::MultiSample)?;
+    let alpha = core::array::from_fn(|i| spread(&one.iter().map(|t| t.alpha[i]).collect::<Vec<_>>()));
+    Ok(CaseSummary {
+        example,
+        case,
+        exact,
+        curves: [
+            curve(&one, |t| &t.value, &plan.checkpoints),
+            curve(&multi, |t| &t.value, &plan.checkpoints),
+            curve(&multi, |t| &t.equal_weights, &plan.checkpoints),
+        ],
+        alpha,
+    })
+}
+
+/// How far a measured value is from the exact one, in standard errors.
+pub fn z_score(measured: f64, se: f64, exact: f64) -> f64 {
+    (measured - exact) / se
+}
+
+/// The flag threshold: `|z| > 3`.
+pub const FLAG_Z: f64 = 3.0;

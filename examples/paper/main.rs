@@ -1,0 +1,175 @@
+//! Redoes the experiments of Sbert, Havran, Szirmay-Kalos & Elvira (2018),
+//! "Multiple importance sampling revisited: breaking the bounds", on SPEC §6's
+//! three examples, through the public API of `misalloc` only.
+//!
+//! ```text
+//! cargo run --release --example paper              # full run (under 2 minutes on 2 cores)
+//! cargo run --release --example paper -- --quick   # a few seconds
+//! cargo run --release --example paper -- --help    # every option
+//! ```
+//!
+//! It prints, and writes to `target/paper/` (or `--out DIR`):
+//! * the α table (shape of the paper's Table 6): exact α beside α learned from samples;
+//! * the variance and inefficiency tables (shape of Tables 2–5): exact `V1` at the
+//!   exact α beside the measured `N·Var` of the adaptive estimators, with flags;
+//! * convergence charts (shape of Figs. 2–3), one per example, as SVG and PNG.
+//!
+//! The computation is in `experiment.rs` (shared with `tests/paper.rs`).
+
+#[path = "../../tests/common/spec.rs"]
+mod spec;
+
+mod experiment;
+mod plot;
+mod report;
+
+use experiment::{CaseSummary, Plan, CASES};
+use indicatif::{ProgressBar, ProgressStyle};
+use spec::Example;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+const HELP: &str = "\
+usage: cargo run --release --example paper -- [options]
+
+  --quick       N up to 1000 and 100 runs: a few seconds (for CI)
+  --check       exit 1 unless every exact α and V1 agrees with SPEC §6
+  --runs R      runs per case and sampling loop (default 1000, quick 100)
+  --floor F     defensive floor of every technique (default 0, so the
+                learned α targets the exact α of the tables)
+  --seeds K     start the run seeds at K (default 0): repeats the whole
+                experiment on fresh samples, to see whether a flag stays
+  --out DIR     where to write report.md, the CSV files and the charts
+                (default target/paper)
+  --help        this text";
+
+struct Options {
+    plan: Plan,
+    quick: bool,
+    check: bool,
+    out: PathBuf,
+}
+
+fn parse() -> Result<Option<Options>, String> {
+    let mut args = std::env::args().skip(1);
+    let (mut quick, mut check, mut runs, mut floor, mut out) = (false, false, None, None, None);
+    let mut first_run = 0;
+    while let Some(arg) = args.next() {
+        let mut value = |name: &str| args.next().ok_or(format!("{name} needs a value"));
+        match arg.as_str() {
+            "--quick" => quick = true,
+            "--check" => check = true,
+            "--runs" => runs = Some(value("--runs")?.parse::<usize>().map_err(|e| format!("--runs: {e}"))?),
+            "--floor" => floor = Some(value("--floor")?.parse::<f64>().map_err(|e| format!("--floor: {e}"))?),
+            "--seeds" => first_run = value("--seeds")?.parse::<u64>().map_err(|e| format!("--seeds: {e}"))?,
+            "--out" => out = Some(PathBuf::from(value("--out")?)),
+            "--help" | "-h" => return Ok(None),
+            other => return Err(format!("unknown argument {other:?}\n\n{HELP}")),
+        }
+    }
+    let mut plan = if quick { Plan::quick() } else { Plan::full() };
+    if let Some(r) = runs {
+        if r < 2 {
+            return Err("--runs must be at least 2".into());
+        }
+        plan.runs = r;
+    }
+    if let Some(f) = floor {
+        plan.floor = f;
+    }
+    plan.first_run = first_run;
+    let out = out.unwrap_or_else(|| {
+        let target = std::env::var_os("CARGO_TARGET_DIR")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"));
+        target.join("paper")
+    });
+    Ok(Some(Options {
+        plan,
+        quick,
+        check,
+        out,
+    }))
+}
+
+fn main() -> ExitCode {
+    let options = match parse() {
+        Ok(Some(o)) => o,
+        Ok(None) => {
+            println!("{HELP}");
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(&options) {
+        Ok(spec_ok) if spec_ok || !options.check => ExitCode::SUCCESS,
+        Ok(_) => {
+            eprintln!("--check: some exact value disagrees with SPEC §6 (marked ≠SPEC above)");
+            ExitCode::FAILURE
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Runs everything; `Ok(true)` when every exact value agrees with SPEC.
+fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
+    let plan = &options.plan;
+    let start = Instant::now();
+    let total = (Example::ALL.len() * CASES.len() * 2 * plan.runs) as u64;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, {msg} (eta {eta})")?
+            .progress_chars("=> "),
+    );
+    let mut summaries: Vec<CaseSummary> = Vec::new();
+    for example in Example::ALL {
+        let moments = experiment::exact_moments(example);
+        for (case, c) in CASES.iter().enumerate() {
+            bar.set_message(format!("example {} {}", example.number(), c.label));
+            summaries.push(experiment::run_case(example, case, &moments, plan, &|| bar.inc(1))?);
+        }
+    }
+    bar.finish_and_clear();
+    let sampling = start.elapsed();
+
+    let text = report::render(plan, options.quick, &summaries);
+    print!("{}", text.body);
+
+    std::fs::create_dir_all(&options.out)?;
+    std::fs::write(options.out.join("report.md"), &text.body)?;
+    std::fs::write(options.out.join("alpha.csv"), report::alpha_csv(&summaries))?;
+    std::fs::write(options.out.join("variance.csv"), report::variance_csv(plan, &summaries))?;
+    std::fs::write(
+        options.out.join("convergence.csv"),
+        report::convergence_csv(plan, &summaries),
+    )?;
+    let mut charts = Vec::new();
+    for example in Example::ALL {
+        let cases: Vec<&CaseSummary> = summaries.iter().filter(|s| s.example == example).collect();
+        charts.extend(plot::chart(&options.out, example, plan, &cases)?);
+    }
+    println!(
+        "\nWrote report.md, alpha.csv, variance.csv, convergence.csv and {} charts ({}) to {}",
+        charts.len(),
+        charts
+            .iter()
+            .filter_map(|p| p.file_name().and_then(|n| n.to_str()))
+            .collect::<Vec<_>>()
+            .join(", "),
+        options.out.display()
+    );
+    println!(
+        "Run time: {:.1} s ({:.1} s sampling, {} threads)",
+        start.elapsed().as_secs_f64(),
+        sampling.as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    Ok(text.spec_ok)
+}

@@ -1,0 +1,209 @@
+//! Convergence charts (shape of the paper's Figs. 2–3): `N·Var` and
+//! `cost·N·Var` of every adaptive estimator against `N`, one chart per example,
+//! as SVG and PNG.
+//!
+//! Text is drawn with plotters' `ab_glyph` feature and a font that a crate
+//! ships (`epaint_default_fonts`), so no system font library is needed.
+
+use super::experiment::{CaseSummary, Estimator, Plan, CASES};
+use super::spec::Example;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::error::Error;
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+const WIDTH: u32 = 1800;
+const HEIGHT: u32 = 1100;
+const FONT: &str = "sans-serif";
+
+/// Ten colours that stay apart (Tableau 10), one per case.
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(80, 80, 80),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+fn register_font() -> Result<(), Box<dyn Error>> {
+    static ONCE: Once = Once::new();
+    let mut result = Ok(());
+    ONCE.call_once(|| {
+        if plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::HACK_REGULAR).is_err() {
+            result = Err("the bundled font did not load");
+        }
+    });
+    Ok(result?)
+}
+
+/// Writes `example{n}.svg` and `example{n}.png` into `dir`; returns their paths.
+pub fn chart(
+    dir: &Path,
+    example: Example,
+    plan: &Plan,
+    cases: &[&CaseSummary],
+) -> Result<Vec<PathBuf>, Box<dyn Error>> {
+    register_font()?;
+    let svg = dir.join(format!("example{}.svg", example.number()));
+    let png = dir.join(format!("example{}.png", example.number()));
+    draw(
+        SVGBackend::new(&svg, (WIDTH, HEIGHT)).into_drawing_area(),
+        example,
+        plan,
+        cases,
+    )?;
+    draw(
+        BitMapBackend::new(&png, (WIDTH, HEIGHT)).into_drawing_area(),
+        example,
+        plan,
+        cases,
+    )?;
+    Ok(vec![svg, png])
+}
+
+/// The y range of a panel on a log axis: every curve value and finite exact
+/// value, widened a little.
+fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if lo > hi {
+        return (0.1, 10.0);
+    }
+    (lo / 1.15, hi * 1.15)
+}
+
+/// Tick marks for a log axis over `[lo, hi]`: the coarsest of the mantissa
+/// sets 1; 1, 2, 5; 1, 2, 3, 5; 1, 1.5, 2, 3, 4, 5, 6, 8 that puts at least
+/// four ticks in range, each a short decimal.
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let sets: [&[f64]; 4] = [
+        &[1.0],
+        &[1.0, 2.0, 5.0],
+        &[1.0, 2.0, 3.0, 5.0],
+        &[1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0],
+    ];
+    let mut ticks = Vec::new();
+    for set in sets {
+        ticks.clear();
+        for k in (lo.log10().floor() as i32)..=(hi.log10().ceil() as i32) {
+            for m in set {
+                // Rounded through a decimal string so labels read "0.3", not "0.30000000000000004".
+                let t: f64 = format!("{:.6e}", m * 10f64.powi(k)).parse().unwrap_or(0.0);
+                if (lo..=hi).contains(&t) {
+                    ticks.push(t);
+                }
+            }
+        }
+        if ticks.len() >= 4 {
+            break;
+        }
+    }
+    ticks
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    example: Example,
+    plan: &Plan,
+    cases: &[&CaseSummary],
+) -> Result<(), Box<dyn Error>>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let (title, rest) = root.split_vertically(56);
+    let (grid, legend) = rest.split_vertically(HEIGHT - 56 - 64);
+    title.draw_text(
+        &format!(
+            "Example {}: adaptive estimators, N·Var and cost·N·Var against N (mean of R = {} seeded runs; \
+             dashed: exact value at the exact α)",
+            example.number(),
+            plan.runs
+        ),
+        &(FONT, 22).into_font().color(&BLACK),
+        (20, 18),
+    )?;
+    let first = f64::from(plan.checkpoints[0]);
+    let last = f64::from(plan.samples());
+    let panels = grid.split_evenly((2, 3));
+    for (p, panel) in panels.iter().enumerate() {
+        let estimator = Estimator::ALL[p % 3];
+        let cost = p >= 3;
+        let e = estimator.index();
+        let series = |s: &CaseSummary| -> Vec<(f64, f64)> {
+            (0..plan.checkpoints.len())
+                .map(|k| {
+                    let (v, _) = if cost {
+                        s.curves[e].inefficiency(plan, k)
+                    } else {
+                        s.curves[e].n_var(plan, k)
+                    };
+                    (f64::from(plan.checkpoints[k]), v)
+                })
+                .collect()
+        };
+        let exact = |s: &CaseSummary| s.exact.v1[e] * if cost { s.exact.unit_cost } else { 1.0 };
+        let (y0, y1) = y_range(
+            cases
+                .iter()
+                .flat_map(|s| series(s).into_iter().map(|(_, v)| v).chain([exact(s)])),
+        );
+        let x_ticks: Vec<f64> = [35.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0]
+            .into_iter()
+            .filter(|x| (first..=last).contains(x))
+            .collect();
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!("{}: {}", estimator.label(), if cost { "cost·N·Var" } else { "N·Var" }),
+                (FONT, 19),
+            )
+            .margin(12)
+            .margin_right(28)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(
+                (first..last).log_scale().with_key_points(x_ticks),
+                (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
+            )?;
+        chart
+            .configure_mesh()
+            .x_desc("N (samples)")
+            .y_desc(if cost { "cost·N·Var" } else { "N·Var" })
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 16))
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| format!("{y}"))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        for s in cases {
+            let color = PALETTE[s.case % PALETTE.len()];
+            chart.draw_series(LineSeries::new(series(s), color.stroke_width(2)))?;
+            let x = exact(s);
+            if x.is_finite() && x > 0.0 {
+                chart.draw_series(DashedLineSeries::new(
+                    [(first, x), (last, x)],
+                    8,
+                    6,
+                    color.stroke_width(1),
+                ))?;
+            }
+        }
+    }
+    // One legend for all panels, in a strip of its own.
+    let step = (WIDTH as i32 - 40) / cases.len().max(1) as i32;
+    for (j, s) in cases.iter().enumerate() {
+        let color = PALETTE[s.case % PALETTE.len()];
+        let x = 20 + j as i32 * step;
+        legend.draw(&PathElement::new([(x, 30), (x + 36, 30)], color.stroke_width(3)))?;
+        legend.draw_text(CASES[s.case].label, &(FONT, 18).into_font().color(&BLACK), (x + 44, 20))?;
+    }
+    root.present()?;
+    Ok(())
+}

@@ -1,0 +1,511 @@
+//! The text tables, the legend and the CSV files of the paper example.
+
+use super::experiment::{CaseSummary, Estimator, Plan, CASES, FLAG_Z};
+use super::spec::{self, Example};
+use std::fmt::Write;
+
+/// The rendered report.
+pub struct Rendered {
+    /// Everything printed (and written to `report.md`).
+    pub body: String,
+    /// Whether every exact value agrees with SPEC §6.
+    pub spec_ok: bool,
+}
+
+/// SPEC prints α to three decimals: a correct α is within 5e-4.
+const ALPHA_TOLERANCE: f64 = 5e-4;
+/// SPEC prints the eq. 49 fixed point to four decimals.
+const ALPHA4_TOLERANCE: f64 = 5e-5;
+/// SPEC prints variances to five significant digits.
+const V1_RELATIVE_TOLERANCE: f64 = 5e-5;
+
+/// SPEC §6's inefficiencies `(Σαc)·V1mb` for Example 1.
+fn spec_inefficiency(example: Example, case: usize) -> Option<f64> {
+    if example != Example::One {
+        return None;
+    }
+    match CASES[case].label {
+        "Equal" => Some(102.27),
+        "σ_eq/√c" => Some(81.433),
+        "M_eq/√c" => Some(79.731),
+        "1/(c v)" => Some(49.532),
+        "1/(c m²)" => Some(54.356),
+        _ => None,
+    }
+}
+
+/// One comparison of an exact value with SPEC.
+struct SpecCheck {
+    what: String,
+    exact: f64,
+    spec: f64,
+    ok: bool,
+}
+
+fn spec_checks(summaries: &[CaseSummary]) -> Vec<SpecCheck> {
+    let mut out = Vec::new();
+    for s in summaries {
+        let c = &CASES[s.case];
+        let name = format!("example {} {}", s.example.number(), c.label);
+        if let Some(alpha) = c.spec_alpha(s.example) {
+            let tolerance = if c.rule == misalloc::Rule::MEqEfficient {
+                ALPHA4_TOLERANCE
+            } else {
+                ALPHA_TOLERANCE
+            };
+            for (i, (&exact, &want)) in s.exact.alpha.iter().zip(&alpha).enumerate() {
+                out.push(SpecCheck {
+                    what: format!("{name} α_{}", i + 1),
+                    exact,
+                    spec: want,
+                    ok: (exact - want).abs() <= tolerance,
+                });
+            }
+        }
+        if let Some(row) = c.spec_row(s.example) {
+            for e in Estimator::ALL {
+                let (exact, want) = (s.exact.v1[e.index()], e.spec_v1(&row));
+                out.push(SpecCheck {
+                    what: format!("{name} V1 {}", e.label()),
+                    exact,
+                    spec: want,
+                    ok: (exact - want).abs() <= V1_RELATIVE_TOLERANCE * want,
+                });
+            }
+        }
+        if let Some(want) = spec_inefficiency(s.example, s.case) {
+            let exact = s.exact.unit_cost * s.exact.v1[Estimator::MultiBalance.index()];
+            out.push(SpecCheck {
+                what: format!("{name} (Σαc)·V1mb"),
+                exact,
+                spec: want,
+                ok: (exact - want).abs() <= V1_RELATIVE_TOLERANCE * want,
+            });
+        }
+    }
+    out
+}
+
+/// The value the adaptive variance is compared with: SPEC's where SPEC has it,
+/// else quadrature's.
+fn reference_v1(s: &CaseSummary, e: Estimator) -> (f64, bool) {
+    match CASES[s.case].spec_row(s.example) {
+        Some(row) => (e.spec_v1(&row), true),
+        None => (s.exact.v1[e.index()], false),
+    }
+}
+
+/// `x` with five significant digits, as SPEC prints.
+fn sig5(x: f64) -> String {
+    if !x.is_finite() {
+        return "∞".into();
+    }
+    let magnitude = if x == 0.0 { 0 } else { x.abs().log10().floor() as i32 };
+    let decimals = (4 - magnitude).clamp(0, 8) as usize;
+    format!("{x:.decimals$}")
+}
+
+/// `value ± se`, both rounded to two significant digits of `se`.
+fn pm(value: f64, se: f64) -> String {
+    let decimals = if se > 0.0 && se.is_finite() {
+        (1 - se.log10().floor() as i32).clamp(0, 8) as usize
+    } else {
+        3
+    };
+    format!("{value:.decimals$} ± {se:.decimals$}")
+}
+
+fn z_cell(z: f64) -> String {
+    if !z.is_finite() {
+        return "    —   ".into();
+    }
+    let mark = if z.abs() > FLAG_Z { " !" } else { "  " };
+    format!("{z:+6.1}{mark}")
+}
+
+/// A flagged comparison, for the summary at the end.
+struct Flag {
+    what: String,
+    z: f64,
+}
+
+pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary]) -> Rendered {
+    let mut o = String::new();
+    let n = plan.samples();
+    let last = plan.checkpoints.len() - 1;
+    let checks = spec_checks(summaries);
+    let spec_ok = checks.iter().all(|c| c.ok);
+    let failed: Vec<&SpecCheck> = checks.iter().filter(|c| !c.ok).collect();
+    let spec_mismatch = |what: &str| failed.iter().any(|c| c.what == what);
+    let mut flags: Vec<Flag> = Vec::new();
+
+    let _ = writeln!(
+        o,
+        "# misalloc redoes \"MIS revisited: breaking the bounds\" (Sbert, Havran, Szirmay-Kalos & Elvira 2018)\n"
+    );
+    let _ = writeln!(
+        o,
+        "Mode: {}. N = {n} samples per estimate, R = {} seeded runs per case and sampling loop; \
+         floor {}, warm-up {} samples per technique; α updated at {} checkpoints from {} to {n} \
+         (evenly spaced in log N). Costs c = (1, 6.24, 3.28). Samplers: inverse CDFs of SPEC §6, \
+         uniforms from XorShiftRng (rand_xorshift 0.5), run seeds from {}.\n",
+        if quick { "--quick" } else { "full" },
+        plan.runs,
+        plan.floor,
+        plan.warmup,
+        plan.checkpoints.len(),
+        plan.checkpoints[0],
+        plan.first_run,
+    );
+    let _ = writeln!(
+        o,
+        "Exact values (quadrature, computed here) against SPEC §6: {} of {} agree to printing precision{}.\n",
+        checks.len() - failed.len(),
+        checks.len(),
+        if spec_ok {
+            String::new()
+        } else {
+            format!(
+                "; DISAGREE: {}",
+                failed
+                    .iter()
+                    .map(|c| format!("{} = {} (SPEC {})", c.what, c.exact, c.spec))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        }
+    );
+
+    // Table 6: α.
+    let _ = writeln!(
+        o,
+        "## α (shape of Table 6): exact vs learned\n\n\
+         exact: the rule at the exact moments (quadrature). learned: α of the one-sample runs after \
+         N = {n} samples, mean ± standard deviation over the R runs. z: largest |mean − exact| / (sd/√R) \
+         of the three.\n"
+    );
+    for example in Example::ALL {
+        let _ = writeln!(o, "Example {}", example.number());
+        let _ = writeln!(
+            o,
+            "  {:<9} | {:<23} | {:<44} | {:>8}",
+            "rule", "exact α", "learned α (mean ± sd)", "z"
+        );
+        for s in summaries.iter().filter(|s| s.example == example) {
+            let c = &CASES[s.case];
+            let exact = s.exact.alpha.map(|a| format!("{a:.3}")).join(" ");
+            let learned = s
+                .alpha
+                .map(|a| format!("{:.3}±{:.3}", a.mean, a.variance.sqrt()))
+                .join(" ");
+            let z = (0..3)
+                .map(|i| {
+                    let d = s.alpha[i].mean - s.exact.alpha[i];
+                    // Equal: every run has α = 1/3; the mean can differ from it by rounding only.
+                    if d.abs() <= 1e-12 {
+                        0.0
+                    } else if s.alpha[i].mean_se > 0.0 {
+                        d / s.alpha[i].mean_se
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(0.0_f64, |m, z| if z.abs() > m.abs() { z } else { m });
+            let mismatch = (1..=3).any(|i| spec_mismatch(&format!("example {} {} α_{i}", example.number(), c.label)));
+            if z.abs() > FLAG_Z {
+                flags.push(Flag {
+                    what: format!("example {} {}: learned α", example.number(), c.label),
+                    z,
+                });
+            }
+            let _ = writeln!(
+                o,
+                "  {:<9} | {:<23} | {:<44} | {}{}",
+                c.label,
+                exact,
+                learned,
+                z_cell(z),
+                if mismatch { " ≠SPEC" } else { "" }
+            );
+        }
+        let _ = writeln!(o);
+    }
+
+    // Tables 2–5: variance and inefficiency.
+    for (title, cost) in [
+        ("variance N·Var", false),
+        ("inefficiency (cost per sample)·N·Var", true),
+    ] {
+        let _ = writeln!(
+            o,
+            "## {title} (shape of Tables 2–5) at N = {n}, R = {}\n\n\
+             exact: {} at the exact α. adaptive: the estimator run by the allocator, {}; ± its standard \
+             error. z = (adaptive − exact)/SE, `!` when |z| > {FLAG_Z}.\n",
+            plan.runs,
+            if cost { "(Σ α_i c_i)·V1" } else { "V1 (SPEC §4)" },
+            if cost {
+                "mean cost per sample × N·Var"
+            } else {
+                "N × the variance of its estimate over the R runs"
+            },
+        );
+        for example in Example::ALL {
+            let _ = write!(o, "Example {}\n  {:<9} |", example.number(), "");
+            for e in Estimator::ALL {
+                let _ = write!(o, " {:<37} |", e.label());
+            }
+            let _ = write!(o, "\n  {:<9} |", "rule");
+            for _ in Estimator::ALL {
+                let _ = write!(o, " {:>9} {:>18} {:>8} |", "exact", "adaptive ± SE", "z");
+            }
+            let _ = writeln!(o);
+            for s in summaries.iter().filter(|s| s.example == example) {
+                let c = &CASES[s.case];
+                let _ = write!(o, "  {:<9} |", c.label);
+                for e in Estimator::ALL {
+                    let (reference, from_spec) = reference_v1(s, e);
+                    let unit = if cost { s.exact.unit_cost } else { 1.0 };
+                    let exact = unit * reference;
+                    let (measured, se) = if cost {
+                        s.curves[e.index()].inefficiency(plan, last)
+                    } else {
+                        s.curves[e.index()].n_var(plan, last)
+                    };
+                    let z = if exact.is_finite() {
+                        (measured - exact) / se
+                    } else {
+                        f64::NAN
+                    };
+                    if z.abs() > FLAG_Z {
+                        flags.push(Flag {
+                            what: format!(
+                                "example {} {}: {} {}",
+                                example.number(),
+                                c.label,
+                                e.label(),
+                                if cost { "inefficiency" } else { "variance" }
+                            ),
+                            z,
+                        });
+                    }
+                    let what = format!("example {} {} V1 {}", example.number(), c.label, e.label());
+                    let mark = if spec_mismatch(&what) {
+                        "≠"
+                    } else if from_spec {
+                        " "
+                    } else {
+                        "*"
+                    };
+                    let _ = write!(o, " {:>8}{mark} {:>18} {} |", sig5(exact), pm(measured, se), z_cell(z));
+                }
+                let _ = writeln!(o);
+            }
+            let _ = writeln!(o);
+        }
+    }
+
+    // Unbiasedness.
+    let _ = writeln!(o, "## Unbiasedness at N = {n}\n");
+    for example in Example::ALL {
+        let mu = spec::integrate_domain(|x| example.f(x));
+        let mut worst: (f64, String) = (0.0, String::new());
+        for s in summaries.iter().filter(|s| s.example == example) {
+            for e in Estimator::ALL {
+                let sp = &s.curves[e.index()].spread[last];
+                let z = (sp.mean - mu) / sp.mean_se;
+                if z.abs() > FLAG_Z {
+                    flags.push(Flag {
+                        what: format!(
+                            "example {} {}: {} mean vs μ",
+                            example.number(),
+                            CASES[s.case].label,
+                            e.label()
+                        ),
+                        z,
+                    });
+                }
+                if z.abs() >= worst.0.abs() {
+                    worst = (z, format!("{} {}", CASES[s.case].label, e.label()));
+                }
+            }
+        }
+        let _ = writeln!(
+            o,
+            "Example {}: μ = {mu:.7}; largest |mean of the R estimates − μ| / SE over the {} adaptive \
+             estimators: {:+.2} ({}).",
+            example.number(),
+            CASES.len() * 3,
+            worst.0,
+            worst.1
+        );
+    }
+    let _ = writeln!(o);
+
+    // The proven claims, checked on the exact values.
+    let _ = writeln!(o, "## SPEC's proven claims, checked on the exact values\n");
+    for example in Example::ALL {
+        let of = |label: &str| {
+            summaries
+                .iter()
+                .find(|s| s.example == example && CASES[s.case].label == label)
+                .map(|s| s.exact)
+        };
+        if let (Some(meq), Some(equal), Some(sigma)) = (of("M_eq"), of("Equal"), of("σ_eq")) {
+            let one = Estimator::OneSample.index();
+            let ew = Estimator::EqualWeights.index();
+            let sum_sigma: f64 = experiment_sigma_sum(example);
+            let best_other = summaries
+                .iter()
+                .filter(|s| s.example == example)
+                .map(|s| s.exact.v1[ew])
+                .fold(f64::INFINITY, f64::min);
+            let _ = writeln!(
+                o,
+                "Example {}: one-sample V1 with α ∝ M_eq {} ≤ {} with α = 1/3: {}. \
+                 Equal weights with α ∝ σ_eq: V1 {} = (Σσ_eq)² {}: {}, the smallest of every row: {}.",
+                example.number(),
+                sig5(meq.v1[one]),
+                sig5(equal.v1[one]),
+                yes(meq.v1[one] <= equal.v1[one]),
+                sig5(sigma.v1[ew]),
+                sig5(sum_sigma * sum_sigma),
+                yes((sigma.v1[ew] - sum_sigma * sum_sigma).abs() <= 1e-9 * sigma.v1[ew]),
+                yes(sigma.v1[ew] <= best_other * (1.0 + 1e-12)),
+            );
+        }
+    }
+    let _ = writeln!(o);
+
+    // Legend.
+    let _ = writeln!(
+        o,
+        "## Legend\n\n\
+         * exact: SPEC §4's formulas by Gauss–Legendre quadrature, at the α the rule gives for the exact moments \
+         (no floor). Where SPEC §6 lists the value, the comparison uses SPEC's number; `*` marks values SPEC does \
+         not list (quadrature only), `≠` a quadrature value that disagrees with SPEC. In Example 3, m²_3 and v_3 \
+         are +∞ (p_3 vanishes at π, f does not), so 1/v and 1/m² give α_3 = 0 exactly, and the equal-weight \
+         estimator, which needs a sample of every technique, has no finite exact variance (—).\n\
+         * adaptive: a SampleAllocator that starts at α = 1/3, learns the moments from its own samples and updates \
+         α at every checkpoint once every technique has {} samples. One-sample loop: select_rng, sample, record. \
+         Multi-sample loop: one batch per stretch between checkpoints, counts from plan_batch (at least 1 per \
+         technique), both multi-sample estimators read from the same batches and combined over batches by \
+         RunningEstimate. N·Var = N × the sample variance of the R final estimates; its standard error is \
+         N·√((m4 − s⁴)/R), m4 the fourth central moment.\n\
+         * flag `!`: |z| > {FLAG_Z}, a difference larger than sampling error explains. The adaptive estimator is \
+         not the fixed-α estimator: it spends its first samples at equal α and then works with α estimated from \
+         few samples, so a flag says that this matters at this N, not that a number is wrong. Where an exact \
+         moment is infinite (Example 3 under 1/v and 1/m²) the learned α_3 approaches 0 only as the estimated \
+         m²_3 grows, logarithmically, so flags are expected there. With K comparisons about 0.27%·K flags \
+         come from chance alone; `--seeds K` repeats everything on fresh samples: a flag from chance moves, \
+         one from the method stays.\n\
+         * What is proven (SPEC §3), and nothing more: with equal costs, α ∝ M_eq never gives the one-sample \
+         balance heuristic more variance than α = 1/n; α ∝ σ_eq is the Neyman allocation of the equal-weight \
+         estimator, variance (Σσ_eq)². The cost-aware rules (σ/√c, M/√c, 1/(c v), 1/(c m²), eq. 49) are \
+         heuristics, and no rule is the optimum.\n",
+        plan.warmup
+    );
+
+    let _ = writeln!(o, "## Flags\n");
+    if flags.is_empty() {
+        let _ = writeln!(o, "None.");
+    } else {
+        let _ = writeln!(o, "{} flagged:", flags.len());
+        for f in &flags {
+            let _ = writeln!(o, "* {} (z = {:+.1})", f.what, f.z);
+        }
+    }
+    Rendered { body: o, spec_ok }
+}
+
+fn yes(b: bool) -> &'static str {
+    if b {
+        "yes"
+    } else {
+        "NO"
+    }
+}
+
+/// `Σ σ_eq` of an example, from the exact moments.
+fn experiment_sigma_sum(example: Example) -> f64 {
+    super::experiment::exact_moments(example)
+        .iter()
+        .map(|m| m.sigma_eq)
+        .sum()
+}
+
+/// `alpha.csv`: exact and learned α per example and case.
+pub fn alpha_csv(summaries: &[CaseSummary]) -> String {
+    let mut o = String::from(
+        "example,rule,exact_1,exact_2,exact_3,learned_mean_1,learned_mean_2,learned_mean_3,learned_sd_1,learned_sd_2,learned_sd_3\n",
+    );
+    for s in summaries {
+        let _ = writeln!(
+            o,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            s.example.number(),
+            CASES[s.case].label,
+            s.exact.alpha[0],
+            s.exact.alpha[1],
+            s.exact.alpha[2],
+            s.alpha[0].mean,
+            s.alpha[1].mean,
+            s.alpha[2].mean,
+            s.alpha[0].variance.sqrt(),
+            s.alpha[1].variance.sqrt(),
+            s.alpha[2].variance.sqrt(),
+        );
+    }
+    o
+}
+
+/// `variance.csv`: exact and adaptive variance and inefficiency at the last checkpoint.
+pub fn variance_csv(plan: &Plan, summaries: &[CaseSummary]) -> String {
+    let last = plan.checkpoints.len() - 1;
+    let mut o = String::from(
+        "example,rule,estimator,n,runs,exact_v1,reference_v1,adaptive_n_var,adaptive_n_var_se,exact_inefficiency,adaptive_inefficiency,adaptive_inefficiency_se\n",
+    );
+    for s in summaries {
+        for e in Estimator::ALL {
+            let c = &s.curves[e.index()];
+            let (v, vse) = c.n_var(plan, last);
+            let (i, ise) = c.inefficiency(plan, last);
+            let _ = writeln!(
+                o,
+                "{},{},{:?},{},{},{},{},{v},{vse},{},{i},{ise}",
+                s.example.number(),
+                CASES[s.case].label,
+                e,
+                plan.samples(),
+                plan.runs,
+                s.exact.v1[e.index()],
+                reference_v1(s, e).0,
+                s.exact.unit_cost * s.exact.v1[e.index()],
+            );
+        }
+    }
+    o
+}
+
+/// `convergence.csv`: every checkpoint of every curve.
+pub fn convergence_csv(plan: &Plan, summaries: &[CaseSummary]) -> String {
+    let mut o = String::from("example,rule,estimator,n,mean,n_var,n_var_se,unit_cost,inefficiency,inefficiency_se\n");
+    for s in summaries {
+        for e in Estimator::ALL {
+            let c = &s.curves[e.index()];
+            for (k, &n) in plan.checkpoints.iter().enumerate() {
+                let (v, vse) = c.n_var(plan, k);
+                let (i, ise) = c.inefficiency(plan, k);
+                let _ = writeln!(
+                    o,
+                    "{},{},{:?},{n},{},{v},{vse},{},{i},{ise}",
+                    s.example.number(),
+                    CASES[s.case].label,
+                    e,
+                    c.spread[k].mean,
+                    c.unit_cost[k],
+                );
+            }
+        }
+    }
+    o
+}

@@ -1,0 +1,218 @@
+//! The paper example's computation (`examples/paper/experiment.rs`, shared by
+//! `#[path]`) reproduces SPEC §6: its exact α and exact variances agree with
+//! SPEC's tables to printing precision, and its adaptive runs are seeded,
+//! deterministic and sane. `cargo run --release --example paper -- --quick --check`
+//! checks the same exact values from the example binary itself.
+
+#[path = "common/spec.rs"]
+mod spec;
+
+#[path = "../examples/paper/experiment.rs"]
+mod experiment;
+
+use experiment::{Case, Estimator, Plan, CASES};
+use misalloc::Rule;
+use spec::Example;
+
+/// α is printed with three decimals (the eq. 49 fixed point with four).
+const PRINTED_ALPHA: f64 = 5e-4;
+const PRINTED_ALPHA_4: f64 = 5e-5;
+/// Variances are printed with five significant digits.
+const PRINTED_V1: f64 = 5e-5;
+
+fn case(label: &str) -> &'static Case {
+    CASES.iter().find(|c| c.label == label).unwrap()
+}
+
+#[test]
+fn exact_moments_match_spec() {
+    for ex in Example::ALL {
+        let got = experiment::exact_moments(ex);
+        let want = ex.moments();
+        for i in 0..3 {
+            let fields = [
+                got[i].mu_eq,
+                got[i].sigma_eq,
+                got[i].m_eq,
+                got[i].second_moment,
+                got[i].variance,
+            ];
+            for (row, g) in fields.iter().enumerate() {
+                let w = want[row][i];
+                if w.is_infinite() {
+                    assert_eq!(*g, w, "example {} row {row} technique {i}", ex.number());
+                } else {
+                    assert!(
+                        (g - w).abs() <= 1e-6 * w.abs(),
+                        "example {} row {row} technique {i}: {g} vs {w}",
+                        ex.number()
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn every_spec_alpha_and_variance_is_reproduced() {
+    let mut checked = 0;
+    for ex in Example::ALL {
+        let moments = experiment::exact_moments(ex);
+        for c in &CASES {
+            let exact = experiment::exact_case(ex, c, &moments).unwrap();
+            if let Some(alpha) = c.spec_alpha(ex) {
+                let tolerance = if c.rule == Rule::MEqEfficient {
+                    PRINTED_ALPHA_4
+                } else {
+                    PRINTED_ALPHA
+                };
+                for i in 0..3 {
+                    assert!(
+                        (exact.alpha[i] - alpha[i]).abs() <= tolerance,
+                        "example {} {}: α {:?} vs SPEC {alpha:?}",
+                        ex.number(),
+                        c.label,
+                        exact.alpha
+                    );
+                    checked += 1;
+                }
+            }
+            if let Some(row) = c.spec_row(ex) {
+                for e in Estimator::ALL {
+                    let (got, want) = (exact.v1[e.index()], e.spec_v1(&row));
+                    assert!(
+                        (got - want).abs() <= PRINTED_V1 * want,
+                        "example {} {} {}: V1 {got} vs SPEC {want}",
+                        ex.number(),
+                        c.label,
+                        e.label()
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    // 23 SPEC rows with three α and three V1 each, and the eq. 49 fixed point.
+    assert_eq!(checked, 23 * 6 + 3);
+}
+
+#[test]
+fn example_1_inefficiencies_match_spec() {
+    let moments = experiment::exact_moments(Example::One);
+    for (label, want) in [
+        ("Equal", 102.27),
+        ("σ_eq/√c", 81.433),
+        ("M_eq/√c", 79.731),
+        ("1/(c v)", 49.532),
+        ("1/(c m²)", 54.356),
+    ] {
+        let exact = experiment::exact_case(Example::One, case(label), &moments).unwrap();
+        let got = exact.unit_cost * exact.v1[Estimator::MultiBalance.index()];
+        assert!((got - want).abs() <= PRINTED_V1 * want, "{label}: {got} vs {want}");
+    }
+}
+
+#[test]
+fn heavy_tail_rules_give_technique_3_nothing_exactly() {
+    let moments = experiment::exact_moments(Example::Three);
+    for label in ["1/v", "1/(c v)", "1/m²", "1/(c m²)"] {
+        let exact = experiment::exact_case(Example::Three, case(label), &moments).unwrap();
+        assert_eq!(exact.alpha[2], 0.0, "{label}");
+        assert!(exact.v1[0].is_finite() && exact.v1[1].is_finite(), "{label}");
+        assert_eq!(exact.v1[2], f64::INFINITY, "{label}");
+    }
+}
+
+#[test]
+fn spread_has_the_fourth_moment_standard_error() {
+    let xs = [0.0, 0.0, 0.0, 10.0];
+    let s = experiment::spread(&xs);
+    // mean 2.5; deviations −2.5 (three times) and 7.5.
+    let m2 = 3.0 * 6.25 + 56.25;
+    let m4 = (3.0 * 6.25_f64.powi(2) + 56.25_f64.powi(2)) / 4.0;
+    let variance = m2 / 3.0;
+    assert_eq!(s.mean, 2.5);
+    assert!((s.variance - variance).abs() < 1e-12);
+    let se = ((m4 - variance * variance) / 4.0_f64).sqrt();
+    assert!((s.variance_se - se).abs() < 1e-12, "{} vs {se}", s.variance_se);
+    assert!((s.mean_se - (variance / 4.0_f64).sqrt()).abs() < 1e-12);
+}
+
+#[test]
+fn checkpoints_run_from_35_to_the_table_n() {
+    for plan in [Plan::full(), Plan::quick()] {
+        assert_eq!(plan.checkpoints[0], 35);
+        assert!(plan.checkpoints.windows(2).all(|w| w[0] < w[1]));
+        assert!(plan.runs >= 100);
+    }
+    assert!(Plan::full().samples() >= 5000);
+}
+
+fn small_plan() -> Plan {
+    Plan {
+        runs: 40,
+        ..Plan::quick()
+    }
+}
+
+#[test]
+fn adaptive_runs_are_seeded_and_deterministic() {
+    let plan = small_plan();
+    let c = case("M_eq/√c");
+    for ex in Example::ALL {
+        let seed = experiment::seed(ex, 8, experiment::Loop::OneSample, 3);
+        let one = experiment::one_sample_run(ex, c, &plan, seed).unwrap();
+        let again = experiment::one_sample_run(ex, c, &plan, seed).unwrap();
+        assert_eq!(one.value, again.value);
+        assert_eq!(one.alpha, again.alpha);
+        let other = experiment::one_sample_run(ex, c, &plan, seed + 1).unwrap();
+        assert_ne!(one.value, other.value);
+        let multi = experiment::multi_sample_run(ex, c, &plan, seed).unwrap();
+        let again = experiment::multi_sample_run(ex, c, &plan, seed).unwrap();
+        assert_eq!(multi.value, again.value);
+        assert_eq!(multi.equal_weights, again.equal_weights);
+    }
+    // The whole case, in parallel over runs, is bit-identical run to run.
+    let moments = experiment::exact_moments(Example::Two);
+    let x = experiment::run_case(Example::Two, 7, &moments, &plan, &|| {}).unwrap();
+    let y = experiment::run_case(Example::Two, 7, &moments, &plan, &|| {}).unwrap();
+    for e in 0..3 {
+        for (p, q) in x.curves[e].spread.iter().zip(&y.curves[e].spread) {
+            assert_eq!(p.mean.to_bits(), q.mean.to_bits());
+            assert_eq!(p.variance.to_bits(), q.variance.to_bits());
+        }
+    }
+}
+
+#[test]
+fn quick_adaptive_estimates_are_finite_and_near_the_integral() {
+    let plan = small_plan();
+    let last = plan.checkpoints.len() - 1;
+    for ex in Example::ALL {
+        let moments = experiment::exact_moments(ex);
+        let mu = spec::integrate_domain(|x| ex.f(x));
+        for case in [0, 3, 5, 9] {
+            let s = experiment::run_case(ex, case, &moments, &plan, &|| {}).unwrap();
+            for e in Estimator::ALL {
+                let curve = &s.curves[e.index()];
+                assert!(curve
+                    .spread
+                    .iter()
+                    .all(|p| p.mean.is_finite() && p.variance.is_finite()));
+                let end = curve.spread[last];
+                // A loose bound: 6 standard errors of the mean over the runs.
+                assert!(
+                    (end.mean - mu).abs() < 6.0 * end.mean_se,
+                    "example {} {} {}: {} vs {mu}",
+                    ex.number(),
+                    CASES[case].label,
+                    e.label(),
+                    end.mean
+                );
+            }
+            for a in s.alpha {
+                assert!(a.mean.is_finite() && a.mean >= 0.0);
+            }
+        }
+    }
+}
