@@ -1,0 +1,196 @@
+//! The computation behind `cargo run --release --example parallel`, shared by
+//! `#[path]` with `tests/parallel.rs`. It expects a sibling module `spec`
+//! (`tests/common/spec.rs`) at the crate root that includes it.
+//!
+//! A one-sample adaptive loop in rounds. In each round `α` is fixed; the round's
+//! samples are split into chunks with seeds of their own, every chunk is
+//! sampled by a worker into a state of its own, and the chunk states are merged
+//! into the global one in chunk order; then the global state updates `α`.
+//!
+//! A worker's state is a fresh [`SampleAllocator`] that only learns
+//! ([`SampleAllocator::learn`]: learning does not depend on `α`), beside a
+//! [`RunningMoments`] of the one-sample contributions `f / q_α` computed with
+//! the round's `α` ([`one_sample_balance`]). A fresh state starts at equal
+//! `α`, and the crate offers no way to give an empty state another `α`, so a
+//! worker cannot use [`SampleAllocator::record`] after the first round.
+#![allow(dead_code)]
+
+use super::spec::{self, Example};
+use misalloc::{
+    one_sample_balance, select_rng, unit_interval, Config, Error, Mixture, Rule, RunningMoments, SampleAllocator,
+};
+use rand_core::{Rng, SeedableRng};
+use rand_xorshift::XorShiftRng;
+use rayon::prelude::*;
+
+/// The size of the run.
+#[derive(Clone, Copy, Debug)]
+pub struct Setup {
+    /// The example integrated.
+    pub example: Example,
+    /// The allocation rule.
+    pub rule: Rule,
+    /// Rounds; `α` is updated after each.
+    pub rounds: usize,
+    /// Chunks per round: the unit of parallel work, each with its own seed.
+    pub chunks: usize,
+    /// Samples per chunk.
+    pub chunk_samples: usize,
+}
+
+impl Setup {
+    /// The demonstration: 8 rounds of 64 chunks of 4096 samples (2 Mi samples).
+    pub const DEMO: Setup = Setup {
+        example: Example::One,
+        rule: Rule::MEq,
+        rounds: 8,
+        chunks: 64,
+        chunk_samples: 4096,
+    };
+
+    /// The configuration every state uses.
+    pub fn config(&self) -> Config<3> {
+        Config::new(self.rule).costs(spec::COSTS)
+    }
+
+    /// The total number of samples.
+    pub fn samples(&self) -> usize {
+        self.rounds * self.chunks * self.chunk_samples
+    }
+}
+
+/// The seed of one chunk: distinct for every round and chunk.
+pub fn chunk_seed(round: usize, chunk: usize) -> u64 {
+    ((round as u64) << 32) | chunk as u64
+}
+
+/// One chunk's sample: the technique, `f(x)` and every pdf at `x`.
+fn draw(example: Example, mixture: &Mixture<3>, rng: &mut XorShiftRng) -> (usize, f64, [f64; 3]) {
+    let i = select_rng(mixture, rng);
+    let x = spec::sample(i, unit_interval(rng.next_u64()));
+    (i, example.f(x), spec::pdfs(x))
+}
+
+/// What a worker returns for one chunk.
+#[derive(Clone, Copy, Debug)]
+pub struct ChunkState {
+    /// The moments the chunk's samples taught.
+    pub learned: SampleAllocator<3>,
+    /// Its one-sample contributions `f / q_α`.
+    pub contributions: RunningMoments,
+}
+
+/// Samples one chunk with the round's `α` into a state of its own.
+pub fn sample_chunk(setup: &Setup, mixture: &Mixture<3>, round: usize, chunk: usize) -> Result<ChunkState, Error> {
+    let mut learned = SampleAllocator::new(setup.config())?;
+    let mut contributions = RunningMoments::new();
+    let mut rng = XorShiftRng::seed_from_u64(chunk_seed(round, chunk));
+    for _ in 0..setup.chunk_samples {
+        let (i, f, pdfs) = draw(setup.example, mixture, &mut rng);
+        learned.learn(i, f, &pdfs)?;
+        contributions.push(one_sample_balance(mixture, i, f, &pdfs)?)?;
+    }
+    Ok(ChunkState { learned, contributions })
+}
+
+/// The end of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// `α` after the last update.
+    pub alpha: [f64; 3],
+    /// The one-sample estimate of `μ`.
+    pub estimate: f64,
+    /// Its standard error.
+    pub standard_error: f64,
+    /// Samples learned per technique.
+    pub samples: [u64; 3],
+    /// The `α` each round sampled with.
+    pub round_alpha: Vec<[f64; 3]>,
+}
+
+fn outcome(state: &SampleAllocator<3>, contributions: &RunningMoments, round_alpha: Vec<[f64; 3]>) -> Outcome {
+    Outcome {
+        alpha: *state.alpha(),
+        estimate: contributions.mean(),
+        standard_error: contributions.standard_error().unwrap_or(f64::INFINITY),
+        samples: state.samples(),
+        round_alpha,
+    }
+}
+
+/// How the chunks of a round are computed: in parallel (rayon, any number of
+/// threads) or one after another.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// `into_par_iter` over chunks, collected in chunk order.
+    Parallel,
+    /// A plain loop over chunks.
+    Chunked,
+}
+
+/// The round loop with one state per chunk, merged in chunk order.
+pub fn merged(setup: &Setup, mode: Mode) -> Result<Outcome, Error> {
+    let mut global = SampleAllocator::new(setup.config())?;
+    let mut contributions = RunningMoments::new();
+    let mut round_alpha = Vec::new();
+    for round in 0..setup.rounds {
+        let mixture = *global.mixture();
+        round_alpha.push(*mixture.as_array());
+        let chunks: Vec<ChunkState> = match mode {
+            Mode::Parallel => (0..setup.chunks)
+                .into_par_iter()
+                .map(|c| sample_chunk(setup, &mixture, round, c))
+                .collect::<Result<_, _>>()?,
+            Mode::Chunked => (0..setup.chunks)
+                .map(|c| sample_chunk(setup, &mixture, round, c))
+                .collect::<Result<_, _>>()?,
+        };
+        for chunk in &chunks {
+            global.merge(&chunk.learned)?;
+            contributions.merge(&chunk.contributions)?;
+        }
+        global.update();
+    }
+    Ok(outcome(&global, &contributions, round_alpha))
+}
+
+/// One state, fed every sample of every chunk in chunk order with
+/// [`SampleAllocator::record`], updating `α` after each round: the sequential
+/// run over the same samples (the same seeds give the same techniques and
+/// points as long as `α` is the same, which the test checks round by round).
+pub fn sequential(setup: &Setup) -> Result<Outcome, Error> {
+    let mut state = SampleAllocator::new(setup.config())?;
+    let mut contributions = RunningMoments::new();
+    let mut round_alpha = Vec::new();
+    for round in 0..setup.rounds {
+        let mixture = *state.mixture();
+        round_alpha.push(*mixture.as_array());
+        for chunk in 0..setup.chunks {
+            let mut rng = XorShiftRng::seed_from_u64(chunk_seed(round, chunk));
+            for _ in 0..setup.chunk_samples {
+                let (i, f, pdfs) = draw(setup.example, &mixture, &mut rng);
+                contributions.push(state.record(i, f, &pdfs)?)?;
+            }
+        }
+        state.update();
+    }
+    let mut out = outcome(&state, &contributions, round_alpha);
+    // The state's own running estimate is the same stream as `contributions`.
+    if let Some(e) = state.estimate() {
+        debug_assert_eq!(e.value.to_bits(), out.estimate.to_bits());
+        out.estimate = e.value;
+        out.standard_error = e.standard_error;
+    }
+    Ok(out)
+}
+
+/// The largest relative difference between two outcomes' α and estimate.
+pub fn largest_difference(a: &Outcome, b: &Outcome) -> f64 {
+    let rel = |x: f64, y: f64| (x - y).abs() / x.abs().max(y.abs()).max(f64::MIN_POSITIVE);
+    a.alpha
+        .iter()
+        .zip(&b.alpha)
+        .map(|(x, y)| rel(*x, *y))
+        .chain([rel(a.estimate, b.estimate), rel(a.standard_error, b.standard_error)])
+        .fold(0.0, f64::max)
+}
