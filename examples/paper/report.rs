@@ -265,14 +265,17 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary]) -> Rendered {
                 for e in Estimator::ALL {
                     let (reference, from_spec) = reference_v1(s, e);
                     let unit = if cost { s.exact.unit_cost } else { 1.0 };
-                    let exact = unit * reference;
+                    // Shown: quadrature's value; compared with: SPEC's where SPEC has it
+                    // (the two agree to printing precision, checked above).
+                    let exact = unit * s.exact.v1[e.index()];
+                    let reference = unit * reference;
                     let (measured, se) = if cost {
                         s.curves[e.index()].inefficiency(plan, last)
                     } else {
                         s.curves[e.index()].n_var(plan, last)
                     };
-                    let z = if exact.is_finite() {
-                        (measured - exact) / se
+                    let z = if reference.is_finite() {
+                        (measured - reference) / se
                     } else {
                         f64::NAN
                     };
@@ -380,9 +383,9 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary]) -> Rendered {
     let _ = writeln!(
         o,
         "## Legend\n\n\
-         * exact: SPEC §4's formulas by Gauss–Legendre quadrature, at the α the rule gives for the exact moments \
-         (no floor). Where SPEC §6 lists the value, the comparison uses SPEC's number; `*` marks values SPEC does \
-         not list (quadrature only), `≠` a quadrature value that disagrees with SPEC. In Example 3, m²_3 and v_3 \
+         * exact: SPEC §4's formulas by Gauss–Legendre quadrature, computed here at the α the rule gives for the \
+         exact moments (no floor). Where SPEC §6 lists the value, z compares with SPEC's number; `*` marks values \
+         SPEC does not list (compared with quadrature's), `≠` a quadrature value that disagrees with SPEC. In Example 3, m²_3 and v_3 \
          are +∞ (p_3 vanishes at π, f does not), so 1/v and 1/m² give α_3 = 0 exactly, and the equal-weight \
          estimator, which needs a sample of every technique, has no finite exact variance (—).\n\
          * adaptive: a SampleAllocator that starts at α = 1/3, learns the moments from its own samples and updates \
