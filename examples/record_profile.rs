@@ -1,0 +1,84 @@
+//! A driver for instruction-count profiles of `SampleAllocator::record`
+//! against the balance-heuristic baseline (`q = Σ α_k p_k`, `sum += f/q`),
+//! and of one-sample selection from a uniform number or from an RNG.
+//!
+//! ```text
+//! cargo build --release --example record_profile
+//! valgrind --tool=callgrind --callgrind-out-file=record.out \
+//!     target/release/examples/record_profile record 3 200
+//! callgrind_annotate record.out
+//! ```
+//!
+//! Arguments: mode (`record`, `baseline`, `select_u`, `select_rng`), the
+//! technique count N (3 or 16) and the number of passes over 1024 pre-drawn
+//! samples. The difference between the instruction totals of two pass
+//! counts, divided by the extra samples, is the count per sample (setup
+//! cancels); BENCHMARKS.md lists them.
+
+use misalloc::{Config, Rule, SampleAllocator};
+use rand_core::{Rng, SeedableRng};
+use rand_xorshift::XorShiftRng;
+use std::hint::black_box;
+
+const STREAM: usize = 1024;
+
+fn run<const N: usize>(mode: &str, passes: usize) {
+    let mut rng = XorShiftRng::seed_from_u64(3);
+    let mut uniform = || misalloc::unit_interval(rng.next_u64());
+    let samples: Vec<(usize, f64, [f64; N])> = (0..STREAM)
+        .map(|k| (k % N, 10.0 * uniform(), core::array::from_fn(|_| 0.1 + 2.0 * uniform())))
+        .collect();
+    let us: Vec<f64> = (0..STREAM).map(|_| uniform()).collect();
+    let mut mis = SampleAllocator::<N>::new(Config::new(Rule::MEq)).expect("valid config");
+    let alpha = *mis.alpha();
+    match mode {
+        "record" => {
+            for _ in 0..passes {
+                for &(i, f, pdfs) in black_box(&samples[..]) {
+                    let _ = black_box(mis.record(i, f, &pdfs));
+                }
+            }
+            println!("{:?}", mis.estimate());
+        }
+        "baseline" => {
+            let mut sum = 0.0;
+            for _ in 0..passes {
+                for (_, f, pdfs) in black_box(&samples[..]) {
+                    let q = alpha.iter().zip(pdfs).fold(0.0, |q, (a, p)| q + a * p);
+                    sum += f / q;
+                }
+            }
+            println!("{}", black_box(sum));
+        }
+        "select_u" => {
+            let mut acc = 0;
+            for _ in 0..passes {
+                for &u in black_box(&us[..]) {
+                    acc += mis.select(u);
+                }
+            }
+            println!("{acc}");
+        }
+        "select_rng" => {
+            let mut rng = XorShiftRng::seed_from_u64(5);
+            let mut acc = 0;
+            for _ in 0..passes * STREAM {
+                acc += mis.select_rng(&mut rng);
+            }
+            println!("{acc}");
+        }
+        other => eprintln!("unknown mode {other:?}: record, baseline, select_u or select_rng"),
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mode = args.first().map_or("record", String::as_str);
+    let n: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(3);
+    let passes: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(1000);
+    match n {
+        3 => run::<3>(mode, passes),
+        16 => run::<16>(mode, passes),
+        other => eprintln!("N = {other}: 3 or 16"),
+    }
+}
