@@ -125,7 +125,7 @@ fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
     let total = (Example::ALL.len() * CASES.len() * 2 * plan.runs) as u64;
     let bar = ProgressBar::new(total);
     bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, {msg} (eta {eta})")?
+        ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} runs, {msg}, eta {eta}")?
             .progress_chars("=> "),
     );
     let mut summaries: Vec<CaseSummary> = Vec::new();
