@@ -81,7 +81,7 @@ fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// Tick marks for a log axis over `[lo, hi]`: the coarsest of the mantissa
 /// sets 1; 1, 2, 5; 1, 2, 3, 5; 1, 1.5, 2, 3, 4, 5, 6, 8 that puts at least
-/// four ticks in range, each a short decimal.
+/// four ticks in range, else evenly spaced round values; each a short decimal.
 fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let sets: [&[f64]; 4] = [
         &[1.0],
@@ -102,8 +102,23 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
             }
         }
         if ticks.len() >= 4 {
-            break;
+            return ticks;
         }
+    }
+    // A narrow range (less than a factor of about 2.5): evenly spaced ticks at a
+    // round step instead.
+    let raw = (hi - lo) / 5.0;
+    let magnitude = 10f64.powi(raw.log10().floor() as i32);
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * magnitude)
+        .find(|s| *s >= raw)
+        .unwrap_or(raw);
+    let mut t = (lo / step).ceil() * step;
+    ticks.clear();
+    while t <= hi {
+        ticks.push(format!("{t:.6e}").parse().unwrap_or(t));
+        t += step;
     }
     ticks
 }
