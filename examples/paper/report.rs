@@ -398,7 +398,8 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary]) -> Rendered {
          not the fixed-α estimator: it spends its first samples at equal α and then works with α estimated from \
          few samples, so a flag says that this matters at this N, not that a number is wrong. Where an exact \
          moment is infinite (Example 3 under 1/v and 1/m²) the learned α_3 approaches 0 only as the estimated \
-         m²_3 grows, logarithmically, so flags are expected there. With K comparisons about 0.27%·K flags \
+         m²_3 grows, logarithmically, so flags are expected there. A learned α is a ratio of estimated moments, biased by O(1/N), so with R large its \
+         z can flag that bias too. With K comparisons about 0.27%·K flags \
          come from chance alone; `--seeds K` repeats everything on fresh samples: a flag from chance moves, \
          one from the method stays.\n\
          * What is proven (SPEC §3), and nothing more: with equal costs, α ∝ M_eq never gives the one-sample \
