@@ -206,7 +206,7 @@ impl Plan {
             checkpoints: geometric(35, 5000, 30),
             runs: 1000,
             floor: 0.0,
-            warmup: misalloc::DEFAULT_WARMUP,
+            warmup: u64::from(misalloc::DEFAULT_WARMUP),
             first_run: 0,
         }
     }
@@ -217,7 +217,7 @@ impl Plan {
             checkpoints: geometric(35, 1000, 16),
             runs: 100,
             floor: 0.0,
-            warmup: misalloc::DEFAULT_WARMUP,
+            warmup: u64::from(misalloc::DEFAULT_WARMUP),
             first_run: 0,
         }
     }
