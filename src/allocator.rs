@@ -9,7 +9,7 @@ use crate::estimators::{mixture_ratio, Batch, Estimate};
 use crate::float::Float;
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
-use crate::optimal::{optimal_step, push_gradient};
+use crate::optimal::{merge_gradient, optimal_step, push_gradient};
 use crate::rules::{allocate, Rule};
 use crate::sample::check;
 use crate::selection::{select, select_rng};
@@ -79,6 +79,33 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
             gradient_count: 0,
             frozen: false,
         })
+    }
+
+    /// An empty state with this state's configuration, `α` and frozen flag:
+    /// no samples, no estimate. For parallel workers: each worker samples
+    /// with the `α` of the moment into its own fork, and the forks are merged
+    /// back ([`SampleAllocator::merge`]) in a fixed order.
+    ///
+    /// ```
+    /// use misalloc::{Config, Rule, SampleAllocator};
+    /// let mut main = SampleAllocator::<2>::new(Config::new(Rule::MEq))?;
+    /// let mut worker = main.fork();
+    /// worker.record(0, 1.0, &[1.0, 0.5])?;
+    /// main.merge(&worker)?;
+    /// assert_eq!(main.samples(), [1, 0]);
+    /// assert_eq!(worker.fork().samples(), [0, 0]);
+    /// # Ok::<(), misalloc::Error>(())
+    /// ```
+    pub fn fork(&self) -> Self {
+        SampleAllocator {
+            config: self.config,
+            techniques: [TechniqueAccumulator::empty(); N],
+            mixture: self.mixture,
+            one_sample: RunningMoments::empty(),
+            gradient: [F::ZERO; N],
+            gradient_count: 0,
+            frozen: self.frozen,
+        }
     }
 
     /// The configuration.
@@ -301,8 +328,10 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// Combines the samples another state learned and estimated (another
     /// thread's, say) into this one, as if they had been recorded here after
     /// this state's own. `α`, the configuration and the frozen flag stay this
-    /// state's; call [`SampleAllocator::update`] afterwards. [`Error::Overflow`]
-    /// leaves this state unchanged.
+    /// state's; call [`SampleAllocator::update`] afterwards. The gradient windows
+    /// of [`Rule::Optimal`] combine too, weighted by their counts, which is
+    /// right when both states sampled with the same `α` (a
+    /// [`SampleAllocator::fork`]). [`Error::Overflow`] leaves this state unchanged.
     pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
         let mut techniques = self.techniques;
         for (t, o) in techniques.iter_mut().zip(&other.techniques) {
@@ -311,6 +340,10 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         let one_sample = self.one_sample.merged(&other.one_sample)?;
         self.techniques = techniques;
         self.one_sample = one_sample;
+        (self.gradient, self.gradient_count) = merge_gradient(
+            (self.gradient, self.gradient_count),
+            (other.gradient, other.gradient_count),
+        );
         Ok(())
     }
 }

@@ -158,3 +158,25 @@ pub(crate) fn push_gradient<const N: usize, F: Float>(
     }
     Ok((next, count))
 }
+
+/// Two gradient windows combined, weighted by their counts (the combined
+/// count saturates at `u16::MAX`). Right when both were gathered at the same
+/// `α`, as by a [`crate::SampleAllocator::fork`] and its parent.
+pub(crate) fn merge_gradient<const N: usize, F: Float>(
+    (means, count): ([F; N], u16),
+    (other_means, other_count): ([F; N], u16),
+) -> ([F; N], u16) {
+    if other_count == 0 {
+        return (means, count);
+    }
+    if count == 0 {
+        return (other_means, other_count);
+    }
+    let (a, b) = (F::from_u32(u32::from(count)), F::from_u32(u32::from(other_count)));
+    let share = b / (a + b);
+    let mut merged = means;
+    for (m, &o) in merged.iter_mut().zip(&other_means) {
+        *m = *m + (o - *m) * share;
+    }
+    (merged, count.saturating_add(other_count))
+}

@@ -7,18 +7,14 @@
 //! sampled by a worker into a state of its own, and the chunk states are merged
 //! into the global one in chunk order; then the global state updates `α`.
 //!
-//! A worker's state is a fresh [`SampleAllocator`] that only learns
-//! ([`SampleAllocator::learn`]: learning does not depend on `α`), beside a
-//! [`RunningMoments`] of the one-sample contributions `f / q_α` computed with
-//! the round's `α` ([`one_sample_balance`]). A fresh state starts at equal
-//! `α`, and the crate offers no way to give an empty state another `α`, so a
-//! worker cannot use [`SampleAllocator::record`] after the first round.
+//! A worker's state is a [`SampleAllocator::fork`] of the global state: empty,
+//! with the round's `α`, so the worker records its samples with
+//! [`SampleAllocator::record`] exactly as a sequential loop would, and merging
+//! the forks brings back both the learned moments and the one-sample estimate.
 #![allow(dead_code)]
 
 use super::spec::{self, Example};
-use misalloc::{
-    one_sample_balance, select_rng, unit_interval, Config, Error, Mixture, Rule, RunningMoments, SampleAllocator,
-};
+use misalloc::{select_rng, unit_interval, Config, Error, Mixture, Rule, SampleAllocator};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
 use rayon::prelude::*;
@@ -71,26 +67,21 @@ fn draw(example: Example, mixture: &Mixture<3>, rng: &mut XorShiftRng) -> (usize
     (i, example.f(x), spec::pdfs(x))
 }
 
-/// What a worker returns for one chunk.
-#[derive(Clone, Copy, Debug)]
-pub struct ChunkState {
-    /// The moments the chunk's samples taught.
-    pub learned: SampleAllocator<3>,
-    /// Its one-sample contributions `f / q_α`.
-    pub contributions: RunningMoments,
-}
-
-/// Samples one chunk with the round's `α` into a state of its own.
-pub fn sample_chunk(setup: &Setup, mixture: &Mixture<3>, round: usize, chunk: usize) -> Result<ChunkState, Error> {
-    let mut learned = SampleAllocator::new(setup.config())?;
-    let mut contributions = RunningMoments::new();
+/// Samples one chunk with the global state's `α` into a fork of it.
+pub fn sample_chunk(
+    setup: &Setup,
+    global: &SampleAllocator<3>,
+    round: usize,
+    chunk: usize,
+) -> Result<SampleAllocator<3>, Error> {
+    let mut worker = global.fork();
+    let mixture = *global.mixture();
     let mut rng = XorShiftRng::seed_from_u64(chunk_seed(round, chunk));
     for _ in 0..setup.chunk_samples {
-        let (i, f, pdfs) = draw(setup.example, mixture, &mut rng);
-        learned.learn(i, f, &pdfs)?;
-        contributions.push(one_sample_balance(mixture, i, f, &pdfs)?)?;
+        let (i, f, pdfs) = draw(setup.example, &mixture, &mut rng);
+        worker.record(i, f, &pdfs)?;
     }
-    Ok(ChunkState { learned, contributions })
+    Ok(worker)
 }
 
 /// The end of a run.
@@ -108,14 +99,15 @@ pub struct Outcome {
     pub round_alpha: Vec<[f64; 3]>,
 }
 
-fn outcome(state: &SampleAllocator<3>, contributions: &RunningMoments, round_alpha: Vec<[f64; 3]>) -> Outcome {
-    Outcome {
+fn outcome(state: &SampleAllocator<3>, round_alpha: Vec<[f64; 3]>) -> Result<Outcome, Error> {
+    let estimate = state.estimate().ok_or(Error::InvalidEstimate)?;
+    Ok(Outcome {
         alpha: *state.alpha(),
-        estimate: contributions.mean(),
-        standard_error: contributions.standard_error().unwrap_or(f64::INFINITY),
+        estimate: estimate.value,
+        standard_error: estimate.standard_error,
         samples: state.samples(),
         round_alpha,
-    }
+    })
 }
 
 /// How the chunks of a round are computed: in parallel (rayon, any number of
@@ -131,27 +123,25 @@ pub enum Mode {
 /// The round loop with one state per chunk, merged in chunk order.
 pub fn merged(setup: &Setup, mode: Mode) -> Result<Outcome, Error> {
     let mut global = SampleAllocator::new(setup.config())?;
-    let mut contributions = RunningMoments::new();
     let mut round_alpha = Vec::new();
     for round in 0..setup.rounds {
-        let mixture = *global.mixture();
-        round_alpha.push(*mixture.as_array());
-        let chunks: Vec<ChunkState> = match mode {
+        round_alpha.push(*global.alpha());
+        let snapshot = global;
+        let chunks: Vec<SampleAllocator<3>> = match mode {
             Mode::Parallel => (0..setup.chunks)
                 .into_par_iter()
-                .map(|c| sample_chunk(setup, &mixture, round, c))
+                .map(|c| sample_chunk(setup, &snapshot, round, c))
                 .collect::<Result<_, _>>()?,
             Mode::Chunked => (0..setup.chunks)
-                .map(|c| sample_chunk(setup, &mixture, round, c))
+                .map(|c| sample_chunk(setup, &snapshot, round, c))
                 .collect::<Result<_, _>>()?,
         };
         for chunk in &chunks {
-            global.merge(&chunk.learned)?;
-            contributions.merge(&chunk.contributions)?;
+            global.merge(chunk)?;
         }
         global.update();
     }
-    Ok(outcome(&global, &contributions, round_alpha))
+    outcome(&global, round_alpha)
 }
 
 /// One state, fed every sample of every chunk in chunk order with
@@ -160,7 +150,6 @@ pub fn merged(setup: &Setup, mode: Mode) -> Result<Outcome, Error> {
 /// points as long as `α` is the same, which the test checks round by round).
 pub fn sequential(setup: &Setup) -> Result<Outcome, Error> {
     let mut state = SampleAllocator::new(setup.config())?;
-    let mut contributions = RunningMoments::new();
     let mut round_alpha = Vec::new();
     for round in 0..setup.rounds {
         let mixture = *state.mixture();
@@ -169,19 +158,12 @@ pub fn sequential(setup: &Setup) -> Result<Outcome, Error> {
             let mut rng = XorShiftRng::seed_from_u64(chunk_seed(round, chunk));
             for _ in 0..setup.chunk_samples {
                 let (i, f, pdfs) = draw(setup.example, &mixture, &mut rng);
-                contributions.push(state.record(i, f, &pdfs)?)?;
+                state.record(i, f, &pdfs)?;
             }
         }
         state.update();
     }
-    let mut out = outcome(&state, &contributions, round_alpha);
-    // The state's own running estimate is the same stream as `contributions`.
-    if let Some(e) = state.estimate() {
-        debug_assert_eq!(e.value.to_bits(), out.estimate.to_bits());
-        out.estimate = e.value;
-        out.standard_error = e.standard_error;
-    }
-    Ok(out)
+    outcome(&state, round_alpha)
 }
 
 /// The largest relative difference between two outcomes' α and estimate.
