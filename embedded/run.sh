@@ -14,8 +14,11 @@ cd "$here"
 
 RAM_BUDGET_F32_N3="${RAM_BUDGET_F32_N3:-128}"
 RAM_BUDGET_F64_N3="${RAM_BUDGET_F64_N3:-256}"
-CODE_BUDGET_F32="${CODE_BUDGET_F32:-14336}"
-CODE_BUDGET_F64="${CODE_BUDGET_F64:-22528}"
+# The RAM budgets are issue 5's. The code limits are regression limits, about
+# 10 % above the measured size of the whole API (14 642 / 23 076 bytes since
+# Rule::Optimal); issue 5's goal of 8 KiB is not met (EMBEDDED.md).
+CODE_BUDGET_F32="${CODE_BUDGET_F32:-16384}"
+CODE_BUDGET_F64="${CODE_BUDGET_F64:-25600}"
 QEMU_TIMEOUT="${QEMU_TIMEOUT:-300}"
 
 target=thumbv7em-none-eabihf

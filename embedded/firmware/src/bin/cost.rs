@@ -157,14 +157,22 @@ fn measure<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
             let s = get(j);
             let _ = state.record(s.technique, s.f, &s.pdfs);
         }
-        let mut baseline = state;
+        // Every repetition updates a fresh copy of the warmed state: the first
+        // update of a state is the one a loop pays for (under Rule::Optimal a
+        // second one finds an empty gradient window and returns at once). The
+        // baseline makes the same copy, so its cost cancels.
+        let warmed = state;
         let update = clock.per_op(
             UPDATE_REPS,
             |_| {
-                black_box(black_box(&mut state).update());
+                let mut copy = black_box(warmed);
+                black_box(copy.update());
+                black_box(&copy);
             },
             |_| {
-                black_box(black_box(&mut baseline).is_frozen());
+                let copy = black_box(warmed);
+                black_box(copy.is_frozen());
+                black_box(&copy);
             },
         );
         writeln!(out, "{} update {:?}: {:.0} instructions", F::NAME, rule, update)?;
