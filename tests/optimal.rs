@@ -8,24 +8,9 @@ mod common;
 use common::spec::{self, Example};
 use misalloc::{optimal_step, Config, Error, Mixture, Rule, SampleAllocator, Update};
 
-/// Exact `G_i = ∫ f² p_i / q_α²` by quadrature.
-fn exact_gradient(example: Example, alpha: &[f64; 3]) -> [f64; 3] {
-    let q = |x: f64| spec::pdfs(x).iter().zip(alpha).map(|(p, a)| p * a).sum::<f64>();
-    core::array::from_fn(|i| spec::integrate_domain(|x| example.f(x).powi(2) * spec::pdfs(x)[i] / q(x).powi(2)))
-}
-
-/// Iterates the exact step from equal α; returns the objective along the way.
+/// Iterates the exact step from equal α (shared with the paper example).
 fn iterate(example: Example, costs: &[f64; 3], steps: usize) -> (Mixture<3>, Vec<f64>) {
-    let mu = spec::integrate_domain(|x| example.f(x));
-    let mut alpha = Mixture::<3>::equal();
-    let mut objective = Vec::new();
-    for _ in 0..steps {
-        let a = alpha.as_array();
-        let cost: f64 = a.iter().zip(costs).map(|(a, c)| a * c).sum();
-        objective.push(cost * spec::v1_one_sample(example, a));
-        alpha = optimal_step(&alpha, &exact_gradient(example, a), mu, costs, 0.0).unwrap();
-    }
-    (alpha, objective)
+    spec::optimal_iterate(example, costs, steps)
 }
 
 #[test]

@@ -345,8 +345,11 @@ pub fn gauss_legendre_20() -> ([f64; 20], [f64; 20]) {
 
 /// `∫ g` over the SPEC domain.
 pub fn integrate_domain(g: impl Fn(f64) -> f64) -> f64 {
-    integrate(g, A, B, 256)
+    integrate(g, A, B, DOMAIN_PANELS)
 }
+
+/// Panels of [`integrate_domain`].
+const DOMAIN_PANELS: usize = 256;
 
 /// Exact one-sample balance variance `V1 = ∫ f²/q_α − μ²` (eq. 28), by quadrature.
 pub fn v1_one_sample(example: Example, alpha: &[f64; 3]) -> f64 {
@@ -384,4 +387,53 @@ pub fn v1_equal_weights(example: Example, alpha: &[f64; 3]) -> f64 {
             (m2 - mu * mu) / alpha[i]
         })
         .sum()
+}
+
+/// Exact `G_i = ∫ f² p_i / q_α²` by quadrature: the gradient terms that
+/// `Rule::Optimal` estimates from samples (`∂J/∂α_i = −G_i`, `J = ∫ f²/q_α`).
+/// The nodes and weights of [`integrate_domain`], all three integrals in one
+/// pass (so each node evaluates `f` and the pdfs once).
+pub fn optimal_gradient(example: Example, alpha: &[f64; 3]) -> [f64; 3] {
+    let (nodes, weights) = gauss_legendre_20();
+    let panels = DOMAIN_PANELS;
+    let h = (B - A) / panels as f64;
+    let mut total = [0.0; 3];
+    for p in 0..panels {
+        let mid = A + (p as f64 + 0.5) * h;
+        let mut sum = [0.0; 3];
+        for (t, w) in nodes.iter().zip(&weights) {
+            let x = mid + 0.5 * h * t;
+            let pdf = pdfs(x);
+            let q: f64 = pdf.iter().zip(alpha).map(|(p, a)| p * a).sum();
+            let ratio = example.f(x) / q;
+            for i in 0..3 {
+                sum[i] += w * ratio * ratio * pdf[i];
+            }
+        }
+        for i in 0..3 {
+            total[i] += 0.5 * h * sum[i];
+        }
+    }
+    total
+}
+
+/// `steps` steps of `misalloc::optimal_step` with exact gradients
+/// ([`optimal_gradient`]) and exact `μ`, from equal α, no floor: the optimum
+/// `Rule::Optimal` aims at. Returns the last α and the objective
+/// `(Σ α_i c_i) · V1` at α before each step, with `V1 = J − μ²` and
+/// `J = Σ α_i G_i` (the same integral as [`v1_one_sample`]'s, from the gradient).
+/// With unit costs the objective is the one-sample `V1` itself.
+pub fn optimal_iterate(example: Example, costs: &[f64; 3], steps: usize) -> (misalloc::Mixture<3>, Vec<f64>) {
+    let mu = integrate_domain(|x| example.f(x));
+    let mut alpha = misalloc::Mixture::<3>::equal();
+    let mut objective = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        let a = *alpha.as_array();
+        let g = optimal_gradient(example, &a);
+        let j: f64 = a.iter().zip(&g).map(|(a, g)| a * g).sum();
+        let cost: f64 = a.iter().zip(costs).map(|(a, c)| a * c).sum();
+        objective.push(cost * (j - mu * mu));
+        alpha = misalloc::optimal_step(&alpha, &g, mu, costs, 0.0).expect("exact gradients are valid");
+    }
+    (alpha, objective)
 }
