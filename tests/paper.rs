@@ -4,6 +4,8 @@
 //! deterministic and sane. `cargo run --release --example paper -- --quick --check`
 //! checks the same exact values from the example binary itself.
 
+#[path = "common/adaptive_runs.rs"]
+mod adaptive_runs;
 #[path = "common/spec.rs"]
 mod spec;
 
@@ -113,6 +115,68 @@ fn example_1_inefficiencies_match_spec() {
 }
 
 #[test]
+fn exact_optimal_alpha_is_issue_6_optimum() {
+    // Rule::Optimal's exact α: 1000 exact steps from equal α. Issue 6's optima:
+    // Example 1 V1 = 22.71 (printed to four digits: within 0.005), Example 2
+    // 4.195, Example 3 0 (q ∝ f), cost-aware Example 1 (Σαc)·V1 = 26.68.
+    let one = Estimator::OneSample.index();
+    let exact =
+        |ex: Example, label: &str| experiment::exact_case(ex, case(label), &experiment::exact_moments(ex)).unwrap();
+    let e1 = exact(Example::One, "optimal");
+    assert!((e1.v1[one] - 22.71).abs() < 0.005, "{}", e1.v1[one]);
+    assert!(e1.alpha[0] < 0.01, "{:?}", e1.alpha);
+    let e2 = exact(Example::Two, "optimal");
+    assert!((e2.v1[one] - 4.195).abs() < 0.005, "{}", e2.v1[one]);
+    let e3 = exact(Example::Three, "optimal");
+    assert!(e3.v1[one] < 1e-4, "{}", e3.v1[one]);
+    let c1 = exact(Example::One, "optimal/c");
+    let ct_v1 = c1.unit_cost * c1.v1[one];
+    assert!((ct_v1 - 26.68).abs() < 0.05, "{ct_v1}");
+    // The optimum is below every closed-form rule's exact one-sample V1 (with
+    // costs, (Σαc)·V1), as an optimum must be.
+    for ex in Example::ALL {
+        let moments = experiment::exact_moments(ex);
+        let opt = exact(ex, "optimal").v1[one];
+        let opt_c = {
+            let c = exact(ex, "optimal/c");
+            c.unit_cost * c.v1[one]
+        };
+        for c in CASES.iter().filter(|c| c.rule != Rule::Optimal) {
+            let e = experiment::exact_case(ex, c, &moments).unwrap();
+            assert!(opt <= e.v1[one] + 1e-9, "example {} {}", ex.number(), c.label);
+            assert!(
+                opt_c <= e.unit_cost * e.v1[one] + 1e-9,
+                "example {} {} with costs",
+                ex.number(),
+                c.label
+            );
+        }
+    }
+}
+
+#[test]
+fn issue_6_tables_are_finite_seeded_and_deterministic() {
+    let plan = Plan {
+        target_runs: 3,
+        ..Plan::quick()
+    };
+    let rows = experiment::issue6(&plan, &|| {});
+    let again = experiment::issue6(&plan, &|| {});
+    assert_eq!(rows.len(), experiment::TARGETS.len());
+    for (r, a) in rows.iter().zip(&again) {
+        for (x, y) in r
+            .one_sample
+            .iter()
+            .chain(&r.multi_sample)
+            .zip(a.one_sample.iter().chain(&a.multi_sample))
+        {
+            assert!(x.value.is_finite() && x.value > 0.0 && x.se.is_finite());
+            assert_eq!(x.value.to_bits(), y.value.to_bits());
+        }
+    }
+}
+
+#[test]
 fn heavy_tail_rules_give_technique_3_nothing_exactly() {
     let moments = experiment::exact_moments(Example::Three);
     for label in ["1/v", "1/(c v)", "1/m²", "1/(c m²)"] {
@@ -191,7 +255,7 @@ fn quick_adaptive_estimates_are_finite_and_near_the_integral() {
     for ex in Example::ALL {
         let moments = experiment::exact_moments(ex);
         let mu = spec::integrate_domain(|x| ex.f(x));
-        for case in [0, 3, 5, 9] {
+        for case in [0, 3, 5, 9, 10, 11] {
             let s = experiment::run_case(ex, case, &moments, &plan, &|| {}).unwrap();
             for e in Estimator::ALL {
                 let curve = &s.curves[e.index()];

@@ -2,10 +2,12 @@
 //! exact moments, α and variances by quadrature, and the adaptive runs through
 //! the public API of `misalloc`, the way a user's sampling loop drives it.
 //!
-//! Shared with `tests/paper.rs` by `#[path]`. It expects a sibling module
-//! `spec` (`tests/common/spec.rs`) at the crate root that includes it.
+//! Shared with `tests/paper.rs` by `#[path]`. It expects sibling modules
+//! `spec` (`tests/common/spec.rs`) and `adaptive_runs`
+//! (`tests/common/adaptive_runs.rs`) at the crate root that includes it.
 #![allow(dead_code)]
 
+use super::adaptive_runs::{self, Measured};
 use super::spec::{self, Example, COSTS};
 use misalloc::{allocate, unit_interval, Config, Error, Rule, RunningEstimate, SampleAllocator, TechniqueMoments};
 use rand_core::{Rng, SeedableRng};
@@ -25,8 +27,9 @@ pub struct Case {
 
 /// Every rule of SPEC §3 as the paper's tables list them; `eq. 49` is
 /// [`Rule::MEqEfficient`] (with equal costs it is `M_eq` itself, so only the
-/// cost-aware form is a row of its own).
-pub const CASES: [Case; 10] = [
+/// cost-aware form is a row of its own). Then [`Rule::Optimal`] (issue 6), in
+/// its variance form and its cost-aware form (minimum `(Σ α_i c_i)·V1`).
+pub const CASES: [Case; 12] = [
     case("Equal", Rule::Equal, false),
     case("1/v", Rule::InverseVariance, false),
     case("1/(c v)", Rule::InverseVariance, true),
@@ -37,7 +40,15 @@ pub const CASES: [Case; 10] = [
     case("M_eq", Rule::MEq, false),
     case("M_eq/√c", Rule::MEq, true),
     case("eq. 49", Rule::MEqEfficient, true),
+    case("optimal", Rule::Optimal, false),
+    case("optimal/c", Rule::Optimal, true),
 ];
+
+/// Exact steps behind the "exact α" of [`Rule::Optimal`]: the optimum of
+/// Example 1 lies on the boundary (α_1 = 0), where the multiplicative steps
+/// converge sublinearly, and 1000 steps bring `V1` within 0.005 of 22.71
+/// (`tests/optimal.rs`).
+pub const OPTIMAL_EXACT_STEPS: usize = 1000;
 
 const fn case(label: &'static str, rule: Rule, with_costs: bool) -> Case {
     Case {
@@ -168,9 +179,18 @@ pub struct ExactCase {
     pub unit_cost: f64,
 }
 
-/// The exact α and variances of `case` on `example`.
+/// The exact α and variances of `case` on `example`. For [`Rule::Optimal`],
+/// which is not a function of the moments, the exact α is the optimum itself:
+/// [`OPTIMAL_EXACT_STEPS`] steps of `optimal_step` with exact gradients from
+/// equal α ([`spec::optimal_iterate`]).
 pub fn exact_case(example: Example, case: &Case, moments: &[TechniqueMoments; 3]) -> Result<ExactCase, Error> {
-    let alpha = *allocate(case.rule, moments, &case.rule_costs(), 0.0)?.as_array();
+    let alpha = if case.rule == Rule::Optimal {
+        *spec::optimal_iterate(example, &case.rule_costs(), OPTIMAL_EXACT_STEPS)
+            .0
+            .as_array()
+    } else {
+        *allocate(case.rule, moments, &case.rule_costs(), 0.0)?.as_array()
+    };
     Ok(ExactCase {
         alpha,
         v1: [
@@ -197,6 +217,9 @@ pub struct Plan {
     /// Run `r` uses the seed of run number `first_run + r`: another value
     /// repeats the experiment on fresh samples.
     pub first_run: u64,
+    /// Seeded runs per cell of issue 6's tables ([`issue6`]), at
+    /// [`adaptive_runs::SAMPLES`] samples each.
+    pub target_runs: u64,
 }
 
 impl Plan {
@@ -208,6 +231,7 @@ impl Plan {
             floor: 0.0,
             warmup: u64::from(misalloc::DEFAULT_WARMUP),
             first_run: 0,
+            target_runs: 300,
         }
     }
 
@@ -219,6 +243,7 @@ impl Plan {
             floor: 0.0,
             warmup: u64::from(misalloc::DEFAULT_WARMUP),
             first_run: 0,
+            target_runs: QUICK_TARGET_RUNS,
         }
     }
 
@@ -460,6 +485,144 @@ pub fn run_case(
         ],
         alpha,
     })
+}
+
+/// Issue 6's target runs in `--quick` mode: too few for a verdict, enough to
+/// run the code.
+pub const QUICK_TARGET_RUNS: u64 = 20;
+
+/// One setting of issue 6's targets: an example, with or without costs.
+#[derive(Clone, Copy, Debug)]
+pub struct TargetSetting {
+    /// The example.
+    pub example: Example,
+    /// Whether the rules see the costs (then the figure is `C_T·N·Var`).
+    pub with_costs: bool,
+    /// Issue 6's target for the adaptive one-sample estimator under `Rule::Optimal`.
+    pub target: f64,
+    /// The optimum the target is a multiple of (`None` for Example 3, whose
+    /// optimum is 0 and whose target is a tenth of Equal's 13.35).
+    pub optimum: Option<f64>,
+}
+
+/// Issue 6's four targets: `N·Var ≤ 25.0` (1.1 × 22.71), `≤ 4.61` (1.1 ×
+/// 4.195), `≤ 1.34` (Equal's 13.35 / 10), and cost-aware on Example 1
+/// `C_T·N·Var ≤ 32.0` (1.2 × 26.68).
+pub const TARGETS: [TargetSetting; 4] = [
+    target(Example::One, false, 25.0, Some(22.71)),
+    target(Example::Two, false, 4.61, Some(4.195)),
+    target(Example::Three, false, 1.34, None),
+    target(Example::One, true, 32.0, Some(26.68)),
+];
+
+const fn target(example: Example, with_costs: bool, target: f64, optimum: Option<f64>) -> TargetSetting {
+    TargetSetting {
+        example,
+        with_costs,
+        target,
+        optimum,
+    }
+}
+
+impl TargetSetting {
+    /// The costs the rules see.
+    pub fn costs(&self) -> [f64; 3] {
+        if self.with_costs {
+            COSTS
+        } else {
+            [1.0; 3]
+        }
+    }
+}
+
+/// The rules compared in issue 6's tables, in column order.
+pub const TARGET_RULES: [Rule; 3] = [Rule::Optimal, Rule::MEq, Rule::Equal];
+
+/// Realised `N·Var` (with costs `C_T·N·Var`) and its standard error.
+#[derive(Clone, Copy, Debug)]
+pub struct Realised {
+    /// The figure.
+    pub value: f64,
+    /// Its standard error.
+    pub se: f64,
+}
+
+impl Realised {
+    fn of(m: &Measured, with_costs: bool) -> Self {
+        let scale = if with_costs { m.cost_per_sample } else { 1.0 };
+        Realised {
+            value: m.n_var * scale,
+            se: m.n_var_se * scale,
+        }
+    }
+}
+
+/// One row of issue 6's tables: a setting and each of [`TARGET_RULES`].
+#[derive(Clone, Copy, Debug)]
+pub struct TargetRow {
+    /// The setting.
+    pub setting: TargetSetting,
+    /// Adaptive one-sample estimator (eq. 27), one per rule of [`TARGET_RULES`].
+    pub one_sample: [Realised; 3],
+    /// Adaptive multi-sample balance estimator (eq. 12), same rules.
+    pub multi_sample: [Realised; 3],
+}
+
+/// Issue 6's measurement (the shared `adaptive_runs`): for every setting of
+/// [`TARGETS`] and rule of [`TARGET_RULES`], `plan.target_runs` seeded runs
+/// of [`adaptive_runs::SAMPLES`] samples, floor [`adaptive_runs::FLOOR`],
+/// of the one-sample loop (update every [`adaptive_runs::UPDATE_EVERY`]) and
+/// of the multi-sample loop (batches of [`adaptive_runs::BATCH`], update after
+/// each). Every rule of a setting sees the same seeds. The cells run in
+/// parallel; `tick` is called once per finished cell.
+pub fn issue6(plan: &Plan, tick: &(dyn Fn() + Sync)) -> Vec<TargetRow> {
+    let cells: Vec<(usize, usize, bool)> = (0..TARGETS.len())
+        .flat_map(|t| (0..TARGET_RULES.len()).flat_map(move |r| [(t, r, false), (t, r, true)]))
+        .collect();
+    let measured: Vec<Realised> = cells
+        .par_iter()
+        .map(|&(t, r, multi)| {
+            let s = TARGETS[t];
+            let run = if multi {
+                adaptive_runs::measure_multi
+            } else {
+                adaptive_runs::measure_from
+            };
+            let m = run(s.example, TARGET_RULES[r], s.costs(), plan.first_run, plan.target_runs);
+            tick();
+            Realised::of(&m, s.with_costs)
+        })
+        .collect();
+    TARGETS
+        .iter()
+        .enumerate()
+        .map(|(t, &setting)| {
+            let at = |r: usize, multi: bool| {
+                let k = cells.iter().position(|&c| c == (t, r, multi)).unwrap_or(0);
+                measured[k]
+            };
+            TargetRow {
+                setting,
+                one_sample: core::array::from_fn(|r| at(r, false)),
+                multi_sample: core::array::from_fn(|r| at(r, true)),
+            }
+        })
+        .collect()
+}
+
+/// Issue 6's verdict on a realised figure: "met" when even `value + 2 SE` is
+/// within the target, "MISSED" when `value − 2 SE` is above it, otherwise
+/// which side of the target the figure is on, within 2 SE.
+pub fn verdict(r: Realised, target: f64) -> &'static str {
+    if r.value + 2.0 * r.se <= target {
+        "met"
+    } else if r.value - 2.0 * r.se > target {
+        "MISSED"
+    } else if r.value <= target {
+        "below, within 2 SE"
+    } else {
+        "above, within 2 SE"
+    }
 }
 
 /// How far a measured value is from the exact one, in standard errors.

@@ -12,10 +12,15 @@
 //! * the α table (shape of the paper's Table 6): exact α beside α learned from samples;
 //! * the variance and inefficiency tables (shape of Tables 2–5): exact `V1` at the
 //!   exact α beside the measured `N·Var` of the adaptive estimators, with flags;
-//! * convergence charts (shape of Figs. 2–3), one per example, as SVG and PNG.
+//! * convergence charts (shape of Figs. 2–3), one per example, as SVG and PNG;
+//! * issue 6's tables: realised `N·Var` at `N = 10⁴` of `Rule::Optimal` beside
+//!   `MEq` and `Equal` from the same seeds, one-sample against the targets and
+//!   multi-sample (`--target-runs`, default 300; 1000 in `examples/optimal.rs`).
 //!
 //! The computation is in `experiment.rs` (shared with `tests/paper.rs`).
 
+#[path = "../../tests/common/adaptive_runs.rs"]
+mod adaptive_runs;
 #[path = "../../tests/common/spec.rs"]
 mod spec;
 
@@ -23,7 +28,7 @@ mod experiment;
 mod plot;
 mod report;
 
-use experiment::{CaseSummary, Plan, CASES};
+use experiment::{CaseSummary, Plan, CASES, TARGETS, TARGET_RULES};
 use indicatif::{ProgressBar, ProgressStyle};
 use spec::Example;
 use std::path::PathBuf;
@@ -33,9 +38,13 @@ use std::time::Instant;
 const HELP: &str = "\
 usage: cargo run --release --example paper -- [options]
 
-  --quick       N up to 1000 and 100 runs: a few seconds (for CI)
+  --quick       N up to 1000 and 100 runs, 20 runs per issue-6 cell: a
+                few seconds (for CI)
   --check       exit 1 unless every exact α and V1 agrees with SPEC §6
   --runs R      runs per case and sampling loop (default 1000, quick 100)
+  --target-runs R
+                runs per cell of issue 6's tables, N = 10^4 samples each
+                (default 300, the issue's minimum; quick 20)
   --floor F     defensive floor of every technique (default 0, so the
                 learned α targets the exact α of the tables)
   --seeds K     start the run seeds at K (default 0): repeats the whole
@@ -54,6 +63,7 @@ struct Options {
 fn parse() -> Result<Option<Options>, String> {
     let mut args = std::env::args().skip(1);
     let (mut quick, mut check, mut runs, mut floor, mut out) = (false, false, None, None, None);
+    let mut target_runs = None;
     let mut first_run = 0;
     while let Some(arg) = args.next() {
         let mut value = |name: &str| args.next().ok_or(format!("{name} needs a value"));
@@ -61,6 +71,13 @@ fn parse() -> Result<Option<Options>, String> {
             "--quick" => quick = true,
             "--check" => check = true,
             "--runs" => runs = Some(value("--runs")?.parse::<usize>().map_err(|e| format!("--runs: {e}"))?),
+            "--target-runs" => {
+                target_runs = Some(
+                    value("--target-runs")?
+                        .parse::<u64>()
+                        .map_err(|e| format!("--target-runs: {e}"))?,
+                )
+            }
             "--floor" => floor = Some(value("--floor")?.parse::<f64>().map_err(|e| format!("--floor: {e}"))?),
             "--seeds" => first_run = value("--seeds")?.parse::<u64>().map_err(|e| format!("--seeds: {e}"))?,
             "--out" => out = Some(PathBuf::from(value("--out")?)),
@@ -74,6 +91,12 @@ fn parse() -> Result<Option<Options>, String> {
             return Err("--runs must be at least 2".into());
         }
         plan.runs = r;
+    }
+    if let Some(r) = target_runs {
+        if r < 2 {
+            return Err("--target-runs must be at least 2".into());
+        }
+        plan.target_runs = r;
     }
     if let Some(f) = floor {
         plan.floor = f;
@@ -122,7 +145,8 @@ fn main() -> ExitCode {
 fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
     let plan = &options.plan;
     let start = Instant::now();
-    let total = (Example::ALL.len() * CASES.len() * 2 * plan.runs) as u64;
+    let cells = (TARGETS.len() * TARGET_RULES.len() * 2) as u64;
+    let total = (Example::ALL.len() * CASES.len() * 2 * plan.runs) as u64 + cells * plan.target_runs;
     let bar = ProgressBar::new(total);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} runs, {msg}, eta {eta}")?
@@ -136,10 +160,12 @@ fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
             summaries.push(experiment::run_case(example, case, &moments, plan, &|| bar.inc(1))?);
         }
     }
+    bar.set_message("issue 6 targets".to_string());
+    let targets = experiment::issue6(plan, &|| bar.inc(plan.target_runs));
     bar.finish_and_clear();
     let sampling = start.elapsed();
 
-    let text = report::render(plan, options.quick, &summaries);
+    let text = report::render(plan, options.quick, &summaries, &targets);
     print!("{}", text.body);
 
     std::fs::create_dir_all(&options.out)?;
@@ -150,13 +176,14 @@ fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
         options.out.join("convergence.csv"),
         report::convergence_csv(plan, &summaries),
     )?;
+    std::fs::write(options.out.join("targets.csv"), report::targets_csv(plan, &targets))?;
     let mut charts = Vec::new();
     for example in Example::ALL {
         let cases: Vec<&CaseSummary> = summaries.iter().filter(|s| s.example == example).collect();
         charts.extend(plot::chart(&options.out, example, plan, &cases)?);
     }
     println!(
-        "\nWrote report.md, alpha.csv, variance.csv, convergence.csv and {} charts ({}) to {}",
+        "\nWrote report.md, alpha.csv, variance.csv, convergence.csv, targets.csv and {} charts ({}) to {}",
         charts.len(),
         charts
             .iter()

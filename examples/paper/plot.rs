@@ -17,8 +17,9 @@ const WIDTH: u32 = 1800;
 const HEIGHT: u32 = 1100;
 const FONT: &str = "sans-serif";
 
-/// Ten colours that stay apart (Tableau 10), one per case.
-const PALETTE: [RGBColor; 10] = [
+/// Twelve colours, one per case: Tableau 10, then black and magenta for
+/// `Rule::Optimal` (drawn thicker too).
+const PALETTE: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -29,7 +30,18 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(80, 80, 80),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(0, 0, 0),
+    RGBColor(200, 0, 200),
 ];
+
+/// Line width of a case's curve: `Rule::Optimal`'s stand out.
+fn width(case: usize) -> u32 {
+    if CASES[case].rule == misalloc::Rule::Optimal {
+        3
+    } else {
+        2
+    }
+}
 
 fn register_font() -> Result<(), Box<dyn Error>> {
     static ONCE: Once = Once::new();
@@ -67,8 +79,7 @@ pub fn chart(
     Ok(vec![svg, png])
 }
 
-/// The y range of a panel on a log axis: every curve value and finite exact
-/// value, widened a little.
+/// The y range of a panel on a log axis: every value given, widened a little.
 fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite() && *v > 0.0)
@@ -137,8 +148,8 @@ where
     let (grid, legend) = rest.split_vertically(HEIGHT - 56 - 64);
     title.draw_text(
         &format!(
-            "Example {}: adaptive estimators, N·Var and cost·N·Var against N (mean of R = {} seeded runs; \
-             dashed: exact value at the exact α)",
+            "Example {}: N·Var and cost·N·Var of the adaptive estimators against N (R = {} seeded runs; \
+             dashed: exact value at the exact α, where in range)",
             example.number(),
             plan.runs
         ),
@@ -165,10 +176,16 @@ where
                 .collect()
         };
         let exact = |s: &CaseSummary| s.exact.v1[e] * if cost { s.exact.unit_cost } else { 1.0 };
+        // The curves set the range; an exact value joins it unless it is far
+        // outside (Example 3 optimal's V1 ≈ 0, or the equal-weight V1 at an
+        // optimum on the boundary), where its dashed line is left out.
+        let (c0, c1) = y_range(cases.iter().flat_map(|s| series(s).into_iter().map(|(_, v)| v)));
+        let near = |x: f64| x.is_finite() && x > c0 / 3.0 && x < c1 * 3.0;
         let (y0, y1) = y_range(
             cases
                 .iter()
-                .flat_map(|s| series(s).into_iter().map(|(_, v)| v).chain([exact(s)])),
+                .flat_map(|s| series(s).into_iter().map(|(_, v)| v))
+                .chain(cases.iter().map(|s| exact(s)).filter(|&x| near(x))),
         );
         let x_ticks: Vec<f64> = [35.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0]
             .into_iter()
@@ -199,9 +216,9 @@ where
             .draw()?;
         for s in cases {
             let color = PALETTE[s.case % PALETTE.len()];
-            chart.draw_series(LineSeries::new(series(s), color.stroke_width(2)))?;
+            chart.draw_series(LineSeries::new(series(s), color.stroke_width(width(s.case))))?;
             let x = exact(s);
-            if x.is_finite() && x > 0.0 {
+            if x.is_finite() && (y0..=y1).contains(&x) {
                 chart.draw_series(DashedLineSeries::new(
                     [(first, x), (last, x)],
                     8,
@@ -216,7 +233,10 @@ where
     for (j, s) in cases.iter().enumerate() {
         let color = PALETTE[s.case % PALETTE.len()];
         let x = 20 + j as i32 * step;
-        legend.draw(&PathElement::new([(x, 30), (x + 36, 30)], color.stroke_width(3)))?;
+        legend.draw(&PathElement::new(
+            [(x, 30), (x + 36, 30)],
+            color.stroke_width(width(s.case) + 1),
+        ))?;
         legend.draw_text(CASES[s.case].label, &(FONT, 18).into_font().color(&BLACK), (x + 44, 20))?;
     }
     root.present()?;

@@ -1,6 +1,9 @@
 //! The text tables, the legend and the CSV files of the paper example.
 
-use super::experiment::{CaseSummary, Estimator, Plan, CASES, FLAG_Z};
+use super::adaptive_runs;
+use super::experiment::{
+    self, CaseSummary, Estimator, Plan, Realised, TargetRow, CASES, FLAG_Z, OPTIMAL_EXACT_STEPS, TARGET_RULES,
+};
 use super::spec::{self, Example};
 use std::fmt::Write;
 
@@ -30,6 +33,20 @@ fn spec_inefficiency(example: Example, case: usize) -> Option<f64> {
         "M_eq/√c" => Some(79.731),
         "1/(c v)" => Some(49.532),
         "1/(c m²)" => Some(54.356),
+        _ => None,
+    }
+}
+
+/// Issue 6's optima of [`misalloc::Rule::Optimal`] and the tolerance its
+/// exact α (1000 exact steps) is held to: Example 1 `V1 = 22.71` and Example 2
+/// `4.195` to printing precision, Example 3 `V1 = 0` (below 1e-4), and
+/// cost-aware Example 1 `(Σαc)·V1 = 26.68` within 0.05.
+fn issue6_optimum(example: Example, case: usize) -> Option<(f64, f64)> {
+    match (example, CASES[case].label) {
+        (Example::One, "optimal") => Some((22.71, 0.005)),
+        (Example::Two, "optimal") => Some((4.195, 0.005)),
+        (Example::Three, "optimal") => Some((0.0, 1e-4)),
+        (Example::One, "optimal/c") => Some((26.68, 0.05)),
         _ => None,
     }
 }
@@ -72,6 +89,16 @@ fn spec_checks(summaries: &[CaseSummary]) -> Vec<SpecCheck> {
                     ok: (exact - want).abs() <= V1_RELATIVE_TOLERANCE * want,
                 });
             }
+        }
+        if let Some((want, tolerance)) = issue6_optimum(s.example, s.case) {
+            let unit = if c.with_costs { s.exact.unit_cost } else { 1.0 };
+            let exact = unit * s.exact.v1[Estimator::OneSample.index()];
+            out.push(SpecCheck {
+                what: format!("{name} optimum{}", if c.with_costs { " (Σαc)·V1" } else { " V1" }),
+                exact,
+                spec: want,
+                ok: (exact - want).abs() <= tolerance,
+            });
         }
         if let Some(want) = spec_inefficiency(s.example, s.case) {
             let exact = s.exact.unit_cost * s.exact.v1[Estimator::MultiBalance.index()];
@@ -129,7 +156,7 @@ struct Flag {
     z: f64,
 }
 
-pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary]) -> Rendered {
+pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary], targets: &[TargetRow]) -> Rendered {
     let mut o = String::new();
     let n = plan.samples();
     let last = plan.checkpoints.len() - 1;
@@ -159,7 +186,8 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary]) -> Rendered {
     );
     let _ = writeln!(
         o,
-        "Exact values (quadrature, computed here) against SPEC §6: {} of {} agree to printing precision{}.\n",
+        "Exact values (quadrature, computed here) against SPEC §6 and issue 6's optima: {} of {} agree to \
+         printing precision{}.\n",
         checks.len() - failed.len(),
         checks.len(),
         if spec_ok {
@@ -379,6 +407,8 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary]) -> Rendered {
     }
     let _ = writeln!(o);
 
+    render_targets(&mut o, plan, summaries, targets);
+
     // Legend.
     let _ = writeln!(
         o,
@@ -405,8 +435,23 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary]) -> Rendered {
          * What is proven (SPEC §3), and nothing more: with equal costs, α ∝ M_eq never gives the one-sample \
          balance heuristic more variance than α = 1/n; α ∝ σ_eq is the Neyman allocation of the equal-weight \
          estimator, variance (Σσ_eq)². The cost-aware rules (σ/√c, M/√c, 1/(c v), 1/(c m²), eq. 49) are \
-         heuristics, and no rule is the optimum.\n",
-        plan.warmup
+         heuristics, and none of these closed-form rules is the optimum.\n\
+         * optimal, optimal/c: Rule::Optimal (issue 6) without and with the costs, a multiplicative step \
+         towards the minimum of the one-sample V1 (of (Σαc)·V1 with costs) from the gradient G_i = ∫ f² p_i / q_α² \
+         estimated on the samples since the last update. Proven: with exponent 1 and equal costs the step is the \
+         minimum-variance population Monte Carlo update of Douc, Guillin, Marin & Robert (2007), which decreases \
+         ∫ f²/q_α at every step with exact gradients. Heuristic, chosen by measurement on SPEC's examples: the \
+         exponent 2 the crate uses, the clip of each ratio to [1/4, 4] and the cost-aware ratio; with estimated \
+         gradients no step is guaranteed to decrease the variance. Its exact α is the optimum: {OPTIMAL_EXACT_STEPS} \
+         steps with exact (quadrature) gradients from α = 1/3 (Example 1: V1 22.71 on the boundary α_1 → 0; \
+         Example 2: 4.195; Example 3: q_α ∝ f, so V1 → 0; with costs, Example 1: (Σαc)·V1 26.68 with technique 1 \
+         almost alone). Where the optimum is on the boundary the iterate's small α_i, and so the equal-weight \
+         V1 = Σσ²_eq/α_i, still move with more steps; the equal-weight estimator is not what this α is for. The \
+         adaptive rule starts at α = 1/3 and here steps once per checkpoint, so it is not at the optimum at small \
+         N: its flags against the exact optimum measure that lag (largest in Example 3, whose exact V1 is 0). \
+         Issue 6's own measurement, with an update every {} samples, is in the last two tables.\n",
+        plan.warmup,
+        adaptive_runs::UPDATE_EVERY,
     );
 
     let _ = writeln!(o, "## Flags\n");
@@ -419,6 +464,152 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary]) -> Rendered {
         }
     }
     Rendered { body: o, spec_ok }
+}
+
+fn cell(r: &Realised) -> String {
+    pm(r.value, r.se)
+}
+
+/// The exact `V1` of `estimator` (times `Σαc` with costs) of the case labelled
+/// `label` on `example`.
+fn exact_of(summaries: &[CaseSummary], example: Example, label: &str, e: Estimator, with_costs: bool) -> Option<f64> {
+    summaries
+        .iter()
+        .find(|s| s.example == example && CASES[s.case].label == label)
+        .map(|s| s.exact.v1[e.index()] * if with_costs { s.exact.unit_cost } else { 1.0 })
+}
+
+/// Issue 6's two tables: the targets (one-sample) and the multi-sample path.
+fn render_targets(o: &mut String, plan: &Plan, summaries: &[CaseSummary], targets: &[TargetRow]) {
+    let runs = plan.target_runs;
+    let enough = runs >= 300;
+    let common = format!(
+        "N = {} samples per run, warm-up included (default warm-up), R = {runs} seeded runs per cell (run seeds \
+         from {}; every rule of a row sees the same seeds), floor {}. Each figure is N × the sample variance of \
+         the R final estimates ± its standard error; with costs, times the mean cost per sample C_T of the runs. \
+         MEq with costs is M_eq/√c; Equal ignores costs.",
+        adaptive_runs::SAMPLES,
+        plan.first_run,
+        adaptive_runs::FLOOR,
+    );
+    let label = |r: &TargetRow| {
+        format!(
+            "Example {}, {}",
+            r.setting.example.number(),
+            if r.setting.with_costs { "C_T·N·Var" } else { "N·Var" }
+        )
+    };
+    let _ = writeln!(
+        o,
+        "## Rule::Optimal targets (issue 6)\n\n\
+         Adaptive one-sample balance estimator (eq. 27), select_rng / record, update every {} samples. {common} \
+         Verdict: met when the figure + 2 SE is within the target, MISSED when the figure − 2 SE is above it, \
+         else the side of the target the figure is on (with R = 300 the SE is about 9% of the figure).{}\n",
+        adaptive_runs::UPDATE_EVERY,
+        if enough {
+            ""
+        } else {
+            " Fewer than the 300 runs issue 6 asks for: no verdict."
+        },
+    );
+    let _ = writeln!(
+        o,
+        "  {:<20} | {:>16} | {:>16} | {:>16} | {:>7} | {:>6} | verdict",
+        "setting", "optimal", "MEq", "Equal", "optimum", "target"
+    );
+    for r in targets {
+        let optimal = r.one_sample[0];
+        let verdict = if !enough {
+            "—".to_string()
+        } else {
+            match experiment::verdict(optimal, r.setting.target) {
+                "MISSED" => format!(
+                    "MISSED by {:.3} ({:+.1}%)",
+                    optimal.value - r.setting.target,
+                    100.0 * (optimal.value / r.setting.target - 1.0)
+                ),
+                v => v.to_string(),
+            }
+        };
+        let _ = writeln!(
+            o,
+            "  {:<20} | {:>16} | {:>16} | {:>16} | {:>7} | {:>6} | {verdict}",
+            label(r),
+            cell(&r.one_sample[0]),
+            cell(&r.one_sample[1]),
+            cell(&r.one_sample[2]),
+            r.setting.optimum.map_or("0".to_string(), |v| format!("{v}")),
+            r.setting.target,
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\n`cargo run --release --example optimal` repeats this table over 1000 runs (BENCHMARKS.md).\n"
+    );
+
+    let _ = writeln!(
+        o,
+        "## Rule::Optimal on the multi-sample path (issue 6)\n\n\
+         Adaptive multi-sample balance estimator (eq. 12): batches of {} samples with counts from plan_batch \
+         (no minimum per technique), every sample through record_batch, update after each batch, the batch \
+         estimates combined by RunningEstimate. {common} The state learns Rule::Optimal's gradient from the \
+         pooled batch, which stands in for draws from q_α (exact when the counts are proportional to α; here \
+         they are rounded to integers). exact: V1 of this estimator (eq. 13) at optimal's exact α, which is the \
+         one-sample optimum, not the multi-sample one.\n",
+        adaptive_runs::BATCH,
+    );
+    let _ = writeln!(
+        o,
+        "  {:<20} | {:>16} | {:>16} | {:>16} | {:>8}",
+        "setting", "optimal", "MEq", "Equal", "exact"
+    );
+    for r in targets {
+        let s = r.setting;
+        let exact = exact_of(
+            summaries,
+            s.example,
+            if s.with_costs { "optimal/c" } else { "optimal" },
+            Estimator::MultiBalance,
+            s.with_costs,
+        );
+        let _ = writeln!(
+            o,
+            "  {:<20} | {:>16} | {:>16} | {:>16} | {:>8}",
+            label(r),
+            cell(&r.multi_sample[0]),
+            cell(&r.multi_sample[1]),
+            cell(&r.multi_sample[2]),
+            exact.map_or("—".to_string(), sig5),
+        );
+    }
+    let _ = writeln!(o);
+}
+
+/// `targets.csv`: issue 6's realised figures, one line per setting, rule and estimator.
+pub fn targets_csv(plan: &Plan, targets: &[TargetRow]) -> String {
+    let mut o = String::from("example,costs,rule,estimator,n,runs,value,se,target\n");
+    for r in targets {
+        for (k, rule) in TARGET_RULES.iter().enumerate() {
+            for (estimator, cells) in [("OneSample", &r.one_sample), ("MultiBalance", &r.multi_sample)] {
+                let target = if *rule == misalloc::Rule::Optimal && estimator == "OneSample" {
+                    format!("{}", r.setting.target)
+                } else {
+                    String::new()
+                };
+                let _ = writeln!(
+                    o,
+                    "{},{},{rule:?},{estimator},{},{},{},{},{target}",
+                    r.setting.example.number(),
+                    r.setting.with_costs,
+                    adaptive_runs::SAMPLES,
+                    plan.target_runs,
+                    cells[k].value,
+                    cells[k].se,
+                );
+            }
+        }
+    }
+    o
 }
 
 fn yes(b: bool) -> &'static str {
