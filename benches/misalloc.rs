@@ -3,14 +3,18 @@
 //!
 //! * `record/N`: [`SampleAllocator::record`] over a stream of 1024 pre-drawn
 //!   samples, beside `baseline/N`: the bare minimum a balance-heuristic loop
-//!   does anyway, `q = Σ α_k p_k` and `sum += f / q`, over the same stream.
-//! * `update/N/rule` for every rule, `select` (from `u` and from an RNG),
-//!   `sample_budget` and `cost_budget`, and `merge`, for N = 3 and 16.
+//!   does anyway, `q = Σ α_k p_k` and `sum += f / q`, over the same stream;
+//!   `record/N` runs under `Rule::MEq`, `record_optimal/N` under `Rule::Optimal`,
+//!   which also keeps the gradient window (issue 6's extra bookkeeping).
+//! * `update/N/rule` for every rule, each on a fresh copy of a state whose
+//!   `Rule::Optimal` gradient window holds 1024 samples (so `Optimal` takes its
+//!   step rather than return at an empty window), `select` (from `u` and from
+//!   an RNG), `sample_budget` and `cost_budget`, and `merge`, for N = 3 and 16.
 //!
 //! Measurement times are short (0.2 s warm-up, 1 s measurement) so a full run
 //! takes a couple of minutes; pass criterion's own flags to change them.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use misalloc::{cost_budget, sample_budget, select, Config, Mixture, Rule, SampleAllocator};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
@@ -70,14 +74,16 @@ fn record_n<const N: usize>(c: &mut Criterion) {
             black_box(sum)
         })
     });
-    let mut mis = warm(Rule::MEq, &samples);
-    group.bench_function(BenchmarkId::new("record", N), |b| {
-        b.iter(|| {
-            for s in black_box(&samples[..]) {
-                let _ = black_box(mis.record(s.technique, s.f, &s.pdfs));
-            }
-        })
-    });
+    for (name, rule) in [("record", Rule::MEq), ("record_optimal", Rule::Optimal)] {
+        let mut mis = warm(rule, &samples);
+        group.bench_function(BenchmarkId::new(name, N), |b| {
+            b.iter(|| {
+                for s in black_box(&samples[..]) {
+                    let _ = black_box(mis.record(s.technique, s.f, &s.pdfs));
+                }
+            })
+        });
+    }
     group.finish();
 }
 
@@ -93,8 +99,15 @@ fn update_n<const N: usize>(c: &mut Criterion) {
     let samples = stream::<N>();
     let mut group = c.benchmark_group(format!("update/{N}"));
     for rule in Rule::ALL {
-        let mut mis = warm(rule, &samples);
-        group.bench_function(format!("{rule:?}"), |b| b.iter(|| black_box(&mut mis).update()));
+        // After warm's update the window is empty: refill it, and update a
+        // fresh copy each time (the copy is made outside the timing).
+        let mut primed = warm(rule, &samples);
+        for s in &samples {
+            primed.record(s.technique, s.f, &s.pdfs).unwrap();
+        }
+        group.bench_function(format!("{rule:?}"), |b| {
+            b.iter_batched_ref(|| primed, |mis| black_box(mis).update(), BatchSize::SmallInput)
+        });
     }
     group.finish();
 }

@@ -44,10 +44,23 @@ for n in (2, 3, 4, 8, 16):
     if b in results and r in results:
         print(f"| {n} | {cell(b)} | {cell(r)} | {results[r][0] / results[b][0]:.1f}× |")
 
+# Rule::Optimal against MEq, same run (issue 6).
+print()
+print("| call | N | MEq, ns | Optimal, ns | Optimal / MEq |")
+print("|---|---:|---:|---:|---:|")
+for n in (2, 3, 4, 8, 16):
+    m, o = f"record/record/{n}", f"record/record_optimal/{n}"
+    if m in results and o in results:
+        print(f"| record (per sample) | {n} | {cell(m)} | {cell(o)} | {results[o][0] / results[m][0]:.2f}× |")
+for n in (3, 16):
+    m, o = f"update/{n}/MEq", f"update/{n}/Optimal"
+    if m in results and o in results:
+        print(f"| update | {n} | {cell(m)} | {cell(o)} | {results[o][0] / results[m][0]:.2f}× |")
+
 print()
 print("| call | N = 3, ns | N = 16, ns |")
 print("|---|---:|---:|")
-rules = ["Equal", "InverseVariance", "SigmaEq", "MEq", "InverseSecondMoment", "MEqEfficient"]
+rules = ["Equal", "InverseVariance", "SigmaEq", "MEq", "InverseSecondMoment", "MEqEfficient", "Optimal"]
 rows = [(f"update, {r}", f"update/3/{r}", f"update/16/{r}") for r in rules]
 rows += [
     ("select from u", "select/3/from_u", "select/16/from_u"),

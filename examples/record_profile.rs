@@ -9,7 +9,12 @@
 //! callgrind_annotate record.out
 //! ```
 //!
-//! Arguments: mode (`record`, `baseline`, `select_u`, `select_rng`), the
+//! Arguments: mode (`record`, `record_optimal` (the same under
+//! `Rule::Optimal`, which also keeps the gradient window), `baseline`,
+//! `select_u`, `select_rng`, `update` and `update_optimal` (one `update` per
+//! pre-drawn sample, each on a fresh copy of a state that has recorded the
+//! 1024 samples, so `Rule::Optimal` steps from a full window; the copy is
+//! counted under both rules)), the
 //! technique count N (3 or 16) and the number of passes over 1024 pre-drawn
 //! samples. The difference between the instruction totals of two pass
 //! counts, divided by the extra samples, is the count per sample (setup
@@ -29,10 +34,15 @@ fn run<const N: usize>(mode: &str, passes: usize) {
         .map(|k| (k % N, 10.0 * uniform(), core::array::from_fn(|_| 0.1 + 2.0 * uniform())))
         .collect();
     let us: Vec<f64> = (0..STREAM).map(|_| uniform()).collect();
-    let mut mis = SampleAllocator::<N>::new(Config::new(Rule::MEq)).expect("valid config");
+    let rule = if mode.ends_with("_optimal") {
+        Rule::Optimal
+    } else {
+        Rule::MEq
+    };
+    let mut mis = SampleAllocator::<N>::new(Config::new(rule)).expect("valid config");
     let alpha = *mis.alpha();
     match mode {
-        "record" => {
+        "record" | "record_optimal" => {
             for _ in 0..passes {
                 for &(i, f, pdfs) in black_box(&samples[..]) {
                     let _ = black_box(mis.record(i, f, &pdfs));
@@ -67,7 +77,21 @@ fn run<const N: usize>(mode: &str, passes: usize) {
             }
             println!("{acc}");
         }
-        other => eprintln!("unknown mode {other:?}: record, baseline, select_u or select_rng"),
+        "update" | "update_optimal" => {
+            for &(i, f, pdfs) in &samples {
+                mis.record(i, f, &pdfs).expect("valid sample");
+            }
+            let mut updated = 0;
+            for _ in 0..passes * STREAM {
+                let mut fresh = black_box(mis);
+                updated += usize::from(fresh.update() == misalloc::Update::Updated);
+                black_box(&fresh);
+            }
+            println!("{updated}");
+        }
+        other => eprintln!(
+            "unknown mode {other:?}: record, record_optimal, baseline, select_u, select_rng, update or update_optimal"
+        ),
     }
 }
 
