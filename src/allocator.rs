@@ -156,7 +156,7 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         let window = self.windowed(f, pdfs)?;
         self.commit(learned);
         self.one_sample = one_sample;
-        (self.gradient, self.gradient_count) = window;
+        self.commit_window(window);
         Ok(contribution)
     }
 
@@ -167,7 +167,7 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         let learned = self.learned(technique, f, pdfs)?;
         let window = self.windowed(f, pdfs)?;
         self.commit(learned);
-        (self.gradient, self.gradient_count) = window;
+        self.commit_window(window);
         Ok(())
     }
 
@@ -184,7 +184,7 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         let staged = batch.staged(technique, f, pdfs)?;
         let window = self.windowed(f, pdfs)?;
         self.commit(learned);
-        (self.gradient, self.gradient_count) = window;
+        self.commit_window(window);
         batch.commit(staged);
         Ok(())
     }
@@ -200,23 +200,27 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         Ok((sample.technique, current.pushed(sample.f_over_sum, sample.f_over_own)?))
     }
 
-    /// The gradient window of [`Rule::Optimal`] with a checked sample added
-    /// (unchanged under other rules, or where `q_α(x) = 0`).
-    fn windowed(&self, f: F, pdfs: &[F; N]) -> Result<([F; N], u16), Error> {
-        let unchanged = (self.gradient, self.gradient_count);
+    /// The gradient window of [`Rule::Optimal`] with a checked sample added;
+    /// `None` under every other rule (nothing to stage or copy on their hot
+    /// path), or where `q_α(x) = 0`.
+    fn windowed(&self, f: F, pdfs: &[F; N]) -> Result<Option<([F; N], u16)>, Error> {
         if self.config.get_rule() != Rule::Optimal {
-            return Ok(unchanged);
+            return Ok(None);
         }
         match mixture_ratio(&self.mixture, f, pdfs) {
-            Ok(ratio) => push_gradient(
-                &self.gradient,
-                self.gradient_count,
-                ratio,
-                self.mixture.density(pdfs),
-                pdfs,
-            ),
-            Err(Error::ZeroMixtureDensity) => Ok(unchanged),
+            Ok(ratio) => {
+                let q = self.mixture.density(pdfs);
+                push_gradient(&self.gradient, self.gradient_count, ratio, q, pdfs).map(Some)
+            }
+            Err(Error::ZeroMixtureDensity) => Ok(None),
             Err(e) => Err(e),
+        }
+    }
+
+    fn commit_window(&mut self, window: Option<([F; N], u16)>) {
+        if let Some((gradient, count)) = window {
+            self.gradient = gradient;
+            self.gradient_count = count;
         }
     }
 
