@@ -1,0 +1,16 @@
+//! Fuzz harness for `misalloc`: input formats, invariant checks and the body of
+//! every target, as a library so the targets stay one line each and the seeds
+//! and regression inputs can be replayed by `cargo test` without libFuzzer.
+//!
+//! See `FUZZING.md` at the repository root.
+
+pub mod check;
+pub mod estimate;
+pub mod input;
+pub mod laws;
+pub mod mixture;
+pub mod moments;
+pub mod ops;
+pub mod rng;
+pub mod rules;
+pub mod seeds;

@@ -1,0 +1,728 @@
+//! The hand-picked seed inputs of every target, as Rust values.
+//!
+//! `cargo run --example gen_seeds` (in `fuzz/`) writes them to
+//! `fuzz/seeds/<target>/<name>`; `cargo test` (in `fuzz/`) checks that the
+//! committed files are exactly these and that each one runs clean.
+
+use crate::estimate::{EstimateInput, Step};
+use crate::mixture::MixtureInput;
+use crate::moments::MomentsInput;
+use crate::ops::{ConfigIn, MergeKind, Op, OpsInput, Who};
+use crate::rules::RulesInput;
+use misalloc::{Estimate, Rule, TechniqueMoments, MAX_ABS};
+
+/// A seed: target, file name, bytes, and the `Debug` form of the input the
+/// bytes must decode to.
+pub type Seed = (&'static str, &'static str, Vec<u8>, String);
+
+/// An input type of a target.
+pub trait Input: core::fmt::Debug {
+    /// The bytes that decode to it.
+    fn encode(&self) -> Vec<u8>;
+}
+
+macro_rules! input {
+    ($($t:ty),*) => {$(
+        impl Input for $t {
+            fn encode(&self) -> Vec<u8> {
+                <$t>::encode(self)
+            }
+        }
+    )*};
+}
+input!(OpsInput, RulesInput, EstimateInput, MixtureInput, MomentsInput);
+
+fn seed(target: &'static str, name: &'static str, input: impl Input) -> Seed {
+    (target, name, Input::encode(&input), format!("{input:?}"))
+}
+
+const NAN: f64 = f64::NAN;
+const INF: f64 = f64::INFINITY;
+const SUB: f64 = 5e-324;
+
+fn pad(x: &[f64]) -> [f64; 8] {
+    let mut out = [0.0; 8];
+    out[..x.len()].copy_from_slice(x);
+    out
+}
+
+fn config(rule: Rule, costs: &[f64], floor: f64, warmup: u64) -> ConfigIn {
+    ConfigIn {
+        rule,
+        costs: pad(costs),
+        floor,
+        warmup,
+    }
+}
+
+fn rec(who: Who, technique: usize, f: f64, pdfs: &[f64]) -> Op {
+    Op::Record {
+        who,
+        technique,
+        f,
+        pdfs: pad(pdfs),
+    }
+}
+
+fn sim(who: Who, seed: u64, count: u8, integrand: u8, scale: f64) -> Op {
+    Op::Simulate {
+        who,
+        seed,
+        count,
+        integrand,
+        scale,
+    }
+}
+
+/// Every query operation once, on main.
+fn queries() -> Vec<Op> {
+    vec![
+        Op::Select(0.0),
+        Op::Select(0.5),
+        Op::Select(1.0 - f64::EPSILON / 2.0),
+        Op::Select(1.0),
+        Op::Select(-1.0),
+        Op::Select(NAN),
+        Op::Select(INF),
+        Op::SelectRng(0),
+        Op::SelectRng(u64::MAX),
+        Op::SampleBudget { budget: 0, min: 0 },
+        Op::SampleBudget { budget: 7, min: 2 },
+        Op::SampleBudget { budget: 100, min: 40 },
+        Op::SampleBudget {
+            budget: u32::MAX,
+            min: 1,
+        },
+        Op::CostBudget(0.0),
+        Op::CostBudget(100.0),
+        Op::CostBudget(-1.0),
+        Op::CostBudget(NAN),
+        Op::CostBudget(INF),
+        Op::CostBudget(1e300),
+        Op::Sequence(255),
+    ]
+}
+
+fn ops_seeds() -> Vec<Seed> {
+    use Who::{Main, Other};
+    let spec = config(Rule::MEq, &[1.0, 6.24, 3.28], 0.01, 2);
+    let mut adaptive = vec![
+        sim(Main, 1, 200, 2, 1.0),
+        Op::Update(Main),
+        sim(Other, 2, 100, 2, 1.0),
+        Op::Merge(MergeKind::MainFromOther),
+        Op::Update(Main),
+    ];
+    adaptive.extend(queries());
+    let invalid_samples = vec![
+        rec(Main, 0, NAN, &[1.0, 1.0]),
+        rec(Main, 0, INF, &[1.0, 1.0]),
+        rec(Main, 0, 1.0, &[INF, 1.0]),
+        rec(Main, 0, 1.0, &[1.0, NAN]),
+        rec(Main, 0, 1.0, &[1.0, -1.0]),
+        rec(Main, 0, 1.0, &[-0.0, 0.0]),
+        rec(Main, 1, 1.0, &[1.0, 0.0]),
+        rec(Main, 0, 1.0, &[SUB, 0.0]),
+        rec(Main, 0, MAX_ABS, &[0.5, 0.5]),
+        rec(Main, 0, f64::MAX, &[1.0, 1.0]),
+        rec(Main, 0, 1.0, &[f64::MAX, f64::MAX]),
+        rec(Main, 128, 1.0, &[1.0, 1.0]),
+        rec(Main, usize::MAX, 1.0, &[1.0, 1.0]),
+        Op::Learn {
+            who: Main,
+            technique: 1,
+            f: -0.0,
+            pdfs: pad(&[0.0, 1.0]),
+        },
+        Op::RecordBatch {
+            technique: 0,
+            f: 1.0,
+            pdfs: pad(&[1.0, NAN]),
+        },
+        Op::BatchRecord {
+            technique: 0,
+            f: 1.0,
+            pdfs: pad(&[-1.0, 1.0]),
+        },
+    ];
+    let n1: Vec<Op> = [
+        rec(Main, 0, 1.0, &[1.0]),
+        rec(Main, 0, 3.0, &[0.5]),
+        Op::Learn {
+            who: Main,
+            technique: 0,
+            f: -2.0,
+            pdfs: pad(&[2.0]),
+        },
+        Op::Update(Main),
+        Op::PlanBatch { budget: 3, min: 1 },
+        Op::RecordBatch {
+            technique: 0,
+            f: 1.0,
+            pdfs: pad(&[1.0]),
+        },
+        Op::BatchRecord {
+            technique: 0,
+            f: 2.0,
+            pdfs: pad(&[1.0]),
+        },
+        Op::BatchRecord {
+            technique: 0,
+            f: 3.0,
+            pdfs: pad(&[1.0]),
+        },
+        Op::BatchRecord {
+            technique: 0,
+            f: 4.0,
+            pdfs: pad(&[1.0]),
+        },
+        Op::Freeze(Main),
+        Op::Update(Main),
+        Op::Unfreeze(Main),
+        Op::Merge(MergeKind::MainFromItself),
+        Op::Reset(Other),
+    ]
+    .into_iter()
+    .chain(queries())
+    .collect();
+    let zero = vec![
+        sim(Main, 3, 64, 0, 1.0),
+        Op::Update(Main),
+        sim(Other, 4, 64, 1, 0.0),
+        Op::Update(Other),
+    ];
+    let doubling: Vec<Op> = [sim(Main, 5, 40, 5, 1.0), Op::Freeze(Main), Op::Update(Main)]
+        .into_iter()
+        .chain((0..70).map(|_| Op::Merge(MergeKind::MainFromItself)))
+        .chain([
+            Op::Unfreeze(Main),
+            Op::Update(Main),
+            rec(Main, 0, 1.0, &[1.0, 1.0, 1.0]),
+        ])
+        .collect();
+    let batch = vec![
+        sim(Main, 6, 40, 2, 1.0),
+        Op::Update(Main),
+        Op::PlanBatch { budget: 6, min: 1 },
+        Op::RecordBatch {
+            technique: 0,
+            f: 0.5,
+            pdfs: pad(&[1.0, 1.0, 0.5]),
+        },
+        Op::RecordBatch {
+            technique: 0,
+            f: 0.25,
+            pdfs: pad(&[1.0, 0.5, 0.25]),
+        },
+        Op::RecordBatch {
+            technique: 1,
+            f: 0.75,
+            pdfs: pad(&[1.0, 1.5, 2.0]),
+        },
+        Op::RecordBatch {
+            technique: 2,
+            f: 1.0,
+            pdfs: pad(&[1.0, 2.0, 3.0]),
+        },
+        Op::RecordBatch {
+            technique: 2,
+            f: 1.0,
+            pdfs: pad(&[1.0, 2.0, 3.0]),
+        },
+        Op::RecordBatch {
+            technique: 2,
+            f: 1.0,
+            pdfs: pad(&[1.0, 2.0, 3.0]),
+        },
+        Op::RecordBatch {
+            technique: 2,
+            f: 1.0,
+            pdfs: pad(&[1.0, 2.0, 3.0]),
+        },
+    ];
+    let heavy = vec![
+        sim(Main, 7, 255, 3, 1.0),
+        sim(Main, 8, 255, 3, 1e150),
+        sim(Other, 9, 255, 7, 1.0),
+        Op::Merge(MergeKind::OtherFromMain),
+        Op::Update(Other),
+    ];
+    let constant = vec![sim(Main, 10, 128, 1, 1.0), Op::Update(Main), Op::Select(0.999)];
+    vec![
+        seed(
+            "ops",
+            "spec_costs_meq_n3",
+            OpsInput {
+                n: 3,
+                main: spec,
+                other: spec,
+                ops: adaptive,
+            },
+        ),
+        seed(
+            "ops",
+            "invalid_samples_n2",
+            OpsInput {
+                n: 2,
+                main: config(Rule::InverseVariance, &[1.0, 1.0], 0.0, 2),
+                other: config(Rule::Equal, &[1.0, 1.0], 0.5, 2),
+                ops: invalid_samples,
+            },
+        ),
+        seed(
+            "ops",
+            "invalid_configs_n8",
+            OpsInput {
+                n: 8,
+                main: config(Rule::SigmaEq, &[1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0], 0.0, 2),
+                other: config(Rule::MEqEfficient, &[1.0; 8], 0.125_000_000_000_000_03, 0),
+                ops: vec![sim(Main, 11, 200, 4, 1.0), Op::Update(Main), Op::Reset(Main)],
+            },
+        ),
+        seed(
+            "ops",
+            "every_op_n1",
+            OpsInput {
+                n: 1,
+                main: config(Rule::InverseSecondMoment, &[2.0], 1.0, 2),
+                other: config(Rule::Equal, &[1.0], 0.0, u64::MAX),
+                ops: n1,
+            },
+        ),
+        seed(
+            "ops",
+            "zero_and_constant_integrands_n2",
+            OpsInput {
+                n: 2,
+                main: config(Rule::MEqEfficient, &[1.0, 3.0], 0.0, 2),
+                other: config(Rule::InverseVariance, &[SUB, 1.0], 0.0, 2),
+                ops: zero,
+            },
+        ),
+        seed(
+            "ops",
+            "self_merge_overflow_n3",
+            OpsInput {
+                n: 3,
+                main: config(Rule::SigmaEq, &[1.0, 1.0, 1.0], 0.0, 2),
+                other: config(Rule::SigmaEq, &[1.0, 1.0, 1.0], 0.0, 2),
+                ops: doubling,
+            },
+        ),
+        seed(
+            "ops",
+            "batch_quota_n3",
+            OpsInput {
+                n: 3,
+                main: config(Rule::MEq, &[1.0, 1.0, 1.0], 0.1, 4),
+                other: config(Rule::MEq, &[1.0, 1.0, 1.0], 0.1, 4),
+                ops: batch,
+            },
+        ),
+        seed(
+            "ops",
+            "heavy_tail_n8",
+            OpsInput {
+                n: 8,
+                main: config(
+                    Rule::InverseSecondMoment,
+                    &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0],
+                    0.0125,
+                    8,
+                ),
+                other: config(Rule::InverseVariance, &[f64::MAX; 8], 0.0, 2),
+                ops: heavy,
+            },
+        ),
+        seed(
+            "ops",
+            "constant_integrand_n2",
+            OpsInput {
+                n: 2,
+                main: config(Rule::InverseVariance, &[1.0, 1.0], 0.0, 2),
+                other: config(Rule::InverseVariance, &[1.0, 1.0], 0.0, 2),
+                ops: constant,
+            },
+        ),
+    ]
+}
+
+/// SPEC §6 Example 1 and 3 moments (μ_i = μ).
+fn spec_moments(example: u8) -> [TechniqueMoments; 8] {
+    let rows: [[f64; 5]; 3] = if example == 1 {
+        [
+            [3.507541, 1.810303, 3.947156, 132.5100, 26.67594],
+            [3.793457, 1.682196, 4.149710, 129.3411, 23.50702],
+            [2.986572, 1.901093, 3.540306, 216.8990, 111.0649],
+        ]
+    } else {
+        [
+            [5.288590, 1.211017, 5.425472, 243.5322, 4.099631],
+            [5.749447, 1.051310, 5.844775, 274.7604, 35.32785],
+            [4.435571, 0.9953607, 4.545880, INF, INF],
+        ]
+    };
+    let mu = if example == 1 { 10.28757 } else { 15.47361 };
+    let mut out = [TechniqueMoments::default(); 8];
+    for (m, r) in out.iter_mut().zip(rows) {
+        *m = TechniqueMoments {
+            mu_eq: r[0],
+            sigma_eq: r[1],
+            m_eq: r[2],
+            mu,
+            second_moment: r[3],
+            variance: r[4],
+        };
+    }
+    out
+}
+
+fn moments(rows: &[[f64; 6]]) -> [TechniqueMoments; 8] {
+    let mut out = [TechniqueMoments::default(); 8];
+    for (m, r) in out.iter_mut().zip(rows) {
+        *m = TechniqueMoments {
+            mu_eq: r[0],
+            sigma_eq: r[1],
+            m_eq: r[2],
+            mu: r[3],
+            second_moment: r[4],
+            variance: r[5],
+        };
+    }
+    out
+}
+
+fn rules_seeds() -> Vec<Seed> {
+    let r = |n, floor, costs: &[f64], moments, f_scale, cost_scale, swap| RulesInput {
+        n,
+        floor,
+        costs: pad(costs),
+        moments,
+        f_scale,
+        cost_scale,
+        swap,
+    };
+    let spec_costs = [1.0, 6.24, 3.28];
+    let one = [1.0; 6];
+    let mixed = moments(&[
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        one,
+        [1e-300, 1e-300, 1e-300, 1e-300, 1e-300, 1e-300],
+        [1e300, 1e300, 1e300, 1e300, f64::MAX, f64::MAX],
+        [-1.0, SUB, SUB, -1.0, SUB, SUB],
+        [MAX_ABS, MAX_ABS, MAX_ABS, MAX_ABS, INF, INF],
+        [2.0, 0.5, 3.0, 2.0, 9.0, 5.0],
+        [0.25, 0.125, 0.5, 0.25, 0.75, 0.5],
+    ]);
+    vec![
+        seed(
+            "rules",
+            "spec_example_1_costs",
+            r(3, 0.0, &spec_costs, spec_moments(1), 140, 120, 8),
+        ),
+        seed(
+            "rules",
+            "spec_example_3_infinite",
+            r(3, 0.01, &[1.0; 3], spec_moments(3), 100, 130, 17),
+        ),
+        seed(
+            "rules",
+            "all_zero_moments",
+            r(2, 0.0, &[1.0, 1.0], moments(&[[0.0; 6], [0.0; 6]]), 129, 127, 8),
+        ),
+        seed(
+            "rules",
+            "nan_moment",
+            r(2, 0.25, &[1.0, 2.0], moments(&[one, [NAN; 6]]), 128, 128, 8),
+        ),
+        seed(
+            "rules",
+            "negative_moment",
+            r(3, 0.0, &[1.0; 3], moments(&[one, one, [-1.0; 6]]), 128, 128, 9),
+        ),
+        seed("rules", "floor_one_n1", r(1, 1.0, &[1.0], moments(&[one]), 200, 50, 0)),
+        seed(
+            "rules",
+            "floor_above_limit_n2",
+            r(
+                2,
+                0.500_000_000_000_000_1,
+                &[1.0, 1.0],
+                moments(&[one, one]),
+                128,
+                128,
+                8,
+            ),
+        ),
+        seed(
+            "rules",
+            "subnormal_and_huge_costs",
+            r(2, 0.0, &[SUB, f64::MAX], moments(&[one, one]), 128, 128, 8),
+        ),
+        seed(
+            "rules",
+            "mixed_extremes_n8",
+            r(
+                8,
+                0.0125,
+                &[1.0, 2.0, SUB, f64::MAX, 1e-300, 1e300, 0.5, 3.0],
+                mixed,
+                60,
+                190,
+                0x39,
+            ),
+        ),
+        seed(
+            "rules",
+            "infinite_cost",
+            r(2, 0.0, &[INF, 1.0], moments(&[one, one]), 128, 128, 8),
+        ),
+    ]
+}
+
+fn estimate_seeds() -> Vec<Seed> {
+    let est = |value, standard_error, samples| {
+        Step::Add(Estimate {
+            value,
+            standard_error,
+            samples,
+        })
+    };
+    let sample = |technique, f, pdfs: &[f64]| Step::Sample {
+        technique,
+        f,
+        pdfs: pad(pdfs),
+    };
+    let plan = |p: &[u32]| {
+        let mut out = [0u32; 8];
+        out[..p.len()].copy_from_slice(p);
+        out
+    };
+    let doc_batch = vec![
+        sample(0, 0.5, &[1.0, 1.0]),
+        sample(1, 0.25, &[1.0, 0.5]),
+        Step::Flush(plan(&[2, 2])),
+        sample(0, 0.5, &[1.0, 1.0]),
+        sample(0, 0.75, &[1.0, 1.5]),
+        sample(1, 0.25, &[1.0, 0.5]),
+        sample(1, 0.9, &[1.0, 1.8]),
+        Step::Flush(plan(&[1, 1])),
+        Step::AddOneSample,
+        Step::Merge(false),
+        Step::Merge(true),
+    ];
+    let bad_estimates = vec![
+        est(1.0, 0.2, 100),
+        est(4.0, 0.1, 300),
+        est(NAN, 1.0, 1),
+        est(INF, 1.0, 1),
+        est(1.0, NAN, 1),
+        est(1.0, -1.0, 1),
+        est(1.0, 1.0, 0),
+        est(1.0, INF, 1),
+        est(-0.0, 0.0, 1),
+        est(f64::MAX, 0.0, 2),
+        est(1e300, 1e300, u64::MAX),
+        est(1.0, 1.0, u64::MAX),
+        Step::Merge(true),
+        Step::Merge(false),
+    ];
+    let samples_edge = vec![
+        sample(0, 1.0, &[1.0, 0.0, 0.0]),
+        sample(1, 1.0, &[0.0, 1.0, 0.0]),
+        sample(2, MAX_ABS, &[0.0, 0.0, 1.0]),
+        sample(2, 1.0, &[0.0, 0.0, SUB]),
+        sample(0, -3.0, &[2.0, 1.0, 0.5]),
+        sample(1, 0.0, &[2.0, 1.0, 0.5]),
+        sample(200, 1.0, &[1.0, 1.0, 1.0]),
+        Step::Flush(plan(&[1, 1, 1])),
+        Step::AddOneSample,
+    ];
+    vec![
+        seed(
+            "estimate",
+            "batch_doc_example_n2",
+            EstimateInput {
+                n: 2,
+                weights: pad(&[1.0, 1.0]),
+                floor: 0.0,
+                rule: Rule::MEq,
+                plan: plan(&[1, 1]),
+                steps: doc_batch,
+            },
+        ),
+        seed(
+            "estimate",
+            "running_estimate_edges_n1",
+            EstimateInput {
+                n: 1,
+                weights: pad(&[1.0]),
+                floor: 0.0,
+                rule: Rule::Equal,
+                plan: plan(&[0]),
+                steps: bad_estimates,
+            },
+        ),
+        seed(
+            "estimate",
+            "zero_weight_technique_n3",
+            EstimateInput {
+                n: 3,
+                weights: pad(&[1.0, 1.0, 0.0]),
+                floor: 0.0,
+                rule: Rule::InverseSecondMoment,
+                plan: plan(&[1, 1, 2]),
+                steps: samples_edge,
+            },
+        ),
+    ]
+}
+
+fn mixture_seeds() -> Vec<Seed> {
+    let m = |n, weights: &[f64], floor, costs: &[f64], budget, min, cost_budget, steps, draws: &[(f64, u64)]| {
+        MixtureInput {
+            n,
+            weights: pad(weights),
+            floor,
+            costs: pad(costs),
+            budget,
+            min,
+            cost_budget,
+            steps,
+            draws: draws.to_vec(),
+        }
+    };
+    let us = [
+        (0.0, 0),
+        (0.5, 1 << 63),
+        (1.0, u64::MAX),
+        (NAN, 0x7ff),
+        (-1.0, 0x800),
+        (1.0 - f64::EPSILON / 2.0, 1 << 11),
+    ];
+    vec![
+        seed(
+            "mixture",
+            "doc_example_n3",
+            m(3, &[0.5, 0.3, 0.2], 0.0, &[1.0, 2.0, 3.0], 7, 2, 100.0, 64, &us),
+        ),
+        seed(
+            "mixture",
+            "zero_weight_n3",
+            m(3, &[0.5, 0.0, 0.5], 0.0, &[1.0, 1.0, 1.0], 10, 0, 10.0, 1020, &us),
+        ),
+        seed(
+            "mixture",
+            "subnormal_weights_n2",
+            m(2, &[SUB, 1.0], 0.5, &[SUB, SUB], 255, 1, 0.0, 256, &us),
+        ),
+        seed(
+            "mixture",
+            "huge_weights_n8",
+            m(
+                8,
+                &[f64::MAX; 8],
+                0.125,
+                &[f64::MAX; 8],
+                u32::MAX,
+                100,
+                f64::MAX,
+                512,
+                &us,
+            ),
+        ),
+        seed(
+            "mixture",
+            "invalid_weights_n2",
+            m(2, &[NAN, 1.0], -0.0, &[1.0, 0.0], 5, 5, -0.0, 8, &us),
+        ),
+        seed(
+            "mixture",
+            "thirds_floor_n3",
+            m(
+                3,
+                &[1.0, 1.0, 1.0],
+                1.0 / 3.0,
+                &[1.0, 6.24, 3.28],
+                100,
+                34,
+                1e9,
+                1020,
+                &us,
+            ),
+        ),
+        seed(
+            "mixture",
+            "cost_budget_remainders_n2",
+            m(2, &[1.0, 1.0], 0.0, &[1.0, 100.0], 3, 0, 150.0, 16, &us),
+        ),
+    ]
+}
+
+fn moments_seeds() -> Vec<Seed> {
+    let s = |values: Vec<(f64, f64, u8)>| MomentsInput { values };
+    vec![
+        seed(
+            "moments",
+            "doc_example",
+            s(vec![(1.0, 1.0, 0), (2.0, 2.0, 1), (4.0, 4.0, 2)]),
+        ),
+        seed(
+            "moments",
+            "extremes",
+            s(vec![
+                (MAX_ABS, 1.0, 0),
+                (-MAX_ABS, 1.0, 1),
+                (MAX_ABS, -MAX_ABS, 2),
+                (NAN, 0.0, 3),
+                (INF, 1.0, 0),
+                (SUB, -SUB, 1),
+                (f64::MAX, 0.0, 2),
+                (-0.0, 0.0, 3),
+            ]),
+        ),
+        seed(
+            "moments",
+            "large_mean_small_spread",
+            s((0..64)
+                .map(|k| (1e15 + f64::from(k) * 0.125, 1e-300 * f64::from(k), (k % 4) as u8))
+                .collect()),
+        ),
+        seed(
+            "moments",
+            "alternating_signs",
+            s((0..128)
+                .map(|k| (if k % 2 == 0 { 1e150 } else { -1e150 }, f64::from(k), (k / 32) as u8))
+                .collect()),
+        ),
+    ]
+}
+
+/// Every seed of every target.
+pub fn all() -> Vec<Seed> {
+    let mut seeds = ops_seeds();
+    seeds.extend(rules_seeds());
+    seeds.extend(estimate_seeds());
+    seeds.extend(mixture_seeds());
+    seeds.extend(moments_seeds());
+    seeds
+}
+
+/// Runs one input of a target by name (decoding it as libFuzzer would).
+pub fn run(target: &str, bytes: &[u8]) {
+    use arbitrary::{Arbitrary, Unstructured};
+    fn decode<'a, T: Arbitrary<'a>>(bytes: &'a [u8]) -> T {
+        T::arbitrary_take_rest(Unstructured::new(bytes)).expect("every byte string decodes")
+    }
+    match target {
+        "ops" => crate::ops::run(&decode(bytes)),
+        "rules" => crate::rules::run(&decode(bytes)),
+        "estimate" => crate::estimate::run(&decode(bytes)),
+        "mixture" => crate::mixture::run(&decode(bytes)),
+        "moments" => crate::moments::run(&decode(bytes)),
+        other => panic!("unknown target {other}"),
+    }
+}
+
+/// The targets, in the order `run.sh` runs them.
+pub const TARGETS: [&str; 5] = ["ops", "rules", "estimate", "mixture", "moments"];
