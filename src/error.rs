@@ -48,7 +48,8 @@ pub enum Error {
         /// The technique whose cost it was.
         technique: usize,
     },
-    /// The defensive floor was negative, NaN, or `N · floor > 1`.
+    /// The defensive floor was negative, NaN, or `N · floor > 1` (checked as
+    /// `floor > 1/N` in `f64`).
     InvalidFloor,
     /// The warm-up sample count was below 2.
     InvalidWarmup,

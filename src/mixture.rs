@@ -61,7 +61,8 @@ impl<const N: usize> Mixture<N> {
     }
 
     /// The defensive mixture `α_min + (1 − N α_min) · α`: every weight is at
-    /// least `floor`. [`Error::InvalidFloor`] unless `0 ≤ floor` and `N · floor ≤ 1`.
+    /// least `floor`. [`Error::InvalidFloor`] unless `0 ≤ floor` and `N · floor ≤ 1`
+    /// (checked as `floor ≤ 1/N` in `f64`, so that `1/N` is never below the floor).
     pub fn with_floor(&self, floor: f64) -> Result<Self, Error> {
         let spare = spare_mass::<N>(floor)?;
         Ok(self.floored(floor, spare))
@@ -76,9 +77,14 @@ impl<const N: usize> Mixture<N> {
 }
 
 /// `1 − N · floor`, the mass the rule distributes above the floor.
+///
+/// `N · floor ≤ 1` is checked as `floor ≤ 1/N` (both rounded to `f64`): the
+/// rounded product alone accepts floors up to an ulp above `1/N` (for N = 3,
+/// `3 · next_up(1/3)` rounds to 1), and the equal weights `1/N` every
+/// allocator starts from would then be below the floor.
 pub(crate) fn spare_mass<const N: usize>(floor: f64) -> Result<f64, Error> {
     let reserved = N as f64 * floor;
-    if floor >= 0.0 && reserved <= 1.0 {
+    if (0.0..=1.0 / N as f64).contains(&floor) && reserved <= 1.0 {
         Ok(1.0 - reserved)
     } else {
         Err(Error::InvalidFloor)

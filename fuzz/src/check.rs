@@ -20,6 +20,13 @@ use misalloc::{
 /// second-order terms. `Mixture::equal` (N roundings of 1/N) is within N·u.
 pub const SUM_ULPS: f64 = 4.0;
 
+/// Whether a floor is valid for `N` techniques as documented: `0 ≤ floor` and
+/// `N · floor ≤ 1`, the latter checked as `floor ≤ 1/N` in `f64` (so the equal
+/// weights `1/N` are never below the floor; see tests/fuzz_regressions.rs).
+pub fn floor_valid(n: usize, floor: f64) -> bool {
+    floor >= 0.0 && floor <= 1.0 / n as f64 && n as f64 * floor <= 1.0
+}
+
 /// `4 · N · ε`.
 pub fn simplex_tolerance(n: usize) -> f64 {
     SUM_ULPS * n as f64 * f64::EPSILON

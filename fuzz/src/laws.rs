@@ -227,12 +227,12 @@ pub fn from_weights_checked<const N: usize>(w: [f64; N]) -> Result<Mixture<N>, E
     result
 }
 
-/// [`Mixture::with_floor`]: `InvalidFloor` exactly unless `0 ≤ floor` and
-/// `N·floor ≤ 1`; otherwise on the simplex, every weight at least the floor,
+/// [`Mixture::with_floor`]: `InvalidFloor` exactly unless the floor is valid
+/// ([`check::floor_valid`]); otherwise on the simplex, every weight at least the floor,
 /// and equal to `floor + (1 − N floor) α_i` within a few ulps.
 pub fn with_floor_checked<const N: usize>(m: &Mixture<N>, floor: f64) -> Result<Mixture<N>, Error> {
     let result = m.with_floor(floor);
-    let valid = floor >= 0.0 && N as f64 * floor <= 1.0;
+    let valid = check::floor_valid(N, floor);
     match result {
         Err(e) => {
             assert_eq!(e, Error::InvalidFloor);

@@ -363,7 +363,7 @@ fn config<const N: usize>(c: &ConfigIn) -> (Config<N>, Option<Error>) {
     let config = Config::<N>::new(c.rule).costs(costs).floor(c.floor).warmup(c.warmup);
     let expected = if let Some(technique) = costs.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
         Some(Error::InvalidCost { technique })
-    } else if !(c.floor >= 0.0 && N as f64 * c.floor <= 1.0) {
+    } else if !check::floor_valid(N, c.floor) {
         Some(Error::InvalidFloor)
     } else if c.warmup < 2 {
         Some(Error::InvalidWarmup)

@@ -155,7 +155,7 @@ pub fn allocate_checked<const N: usize>(
     );
     let what = || format!("allocate({rule:?}, {moments:?}, {costs:?}, {floor:e})");
     // The documented errors, in order.
-    let expected_error = if !(floor >= 0.0 && N as f64 * floor <= 1.0) {
+    let expected_error = if !check::floor_valid(N, floor) {
         Some(Error::InvalidFloor)
     } else if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
         Some(Error::InvalidCost { technique })
