@@ -157,6 +157,11 @@ pub fn cost_budget<const N: usize>(mixture: &Mixture<N>, costs: &[f64; N], budge
         return Err(Error::InvalidBudget);
     }
     check_costs(costs)?;
+    if budget == 0.0 {
+        // Nothing to spend. Not left to `0 / unit_cost`, which is NaN when
+        // `Σ α_i c_i` underflows to 0 (subnormal costs).
+        return Ok([0; N]);
+    }
     let alpha = mixture.as_array();
     let unit_cost = alpha.iter().zip(costs).fold(0.0, |s, (a, c)| s + a * c);
     let samples = budget / unit_cost;

@@ -48,3 +48,21 @@ fn the_largest_valid_floor_is_one_over_n() {
     check::<11>();
     check::<13>();
 }
+
+/// `fuzz/` target `mixture`, seed `subnormal_weights_n2`: costs so small that
+/// `Σ α_i c_i` underflows to 0 made a zero budget `0 / 0 = NaN` samples, and
+/// `cost_budget` answered `BudgetTooLarge` instead of zero counts.
+#[test]
+fn zero_cost_budget_with_subnormal_costs_buys_nothing() {
+    let m = Mixture::from_weights([1.0, 1.0]).unwrap();
+    let tiny = f64::from_bits(1);
+    assert_eq!(0.5 * tiny + 0.5 * tiny, 0.0, "the underflow behind it");
+    assert_eq!(misalloc::cost_budget(&m, &[tiny, tiny], 0.0), Ok([0, 0]));
+    assert_eq!(misalloc::cost_budget(&m, &[tiny, tiny], -0.0), Ok([0, 0]));
+    assert_eq!(misalloc::cost_budget(&m, &[1.0, 3.0], 0.0), Ok([0, 0]));
+    // A positive budget at such costs really is too many samples.
+    assert_eq!(
+        misalloc::cost_budget(&m, &[tiny, tiny], 1.0),
+        Err(Error::BudgetTooLarge)
+    );
+}

@@ -101,7 +101,8 @@ pub fn sample_budget_checked<const N: usize>(m: &Mixture<N>, budget: u32, min: u
 /// budget, `InvalidCost` for the first bad cost; otherwise `Σ N_i c_i ≤ C`,
 /// `N_i < α_i T + 1` (`T = C / Σ α_i c_i`) and `N_i > α_i T − 1` unless the
 /// leftover budget cannot pay for one more sample of technique `i`.
-/// `BudgetTooLarge` only when some quota `α_i T` is at least `2^32` (or NaN).
+/// `BudgetTooLarge` only when some quota `α_i T` is at least `2^32` (or NaN);
+/// a zero budget gives zero counts.
 pub fn cost_budget_checked<const N: usize>(m: &Mixture<N>, costs: &[f64; N], budget: f64) -> Result<[u32; N], Error> {
     let result = cost_budget(m, costs, budget);
     let a = m.as_array();
@@ -111,6 +112,11 @@ pub fn cost_budget_checked<const N: usize>(m: &Mixture<N>, costs: &[f64; N], bud
     }
     if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
         assert_eq!(result, Err(Error::InvalidCost { technique }), "costs {costs:?}");
+        return result;
+    }
+    if budget == 0.0 {
+        // Nothing to spend: no sample, whatever the costs (Σ N_i c_i ≤ 0 forces N = 0).
+        assert_eq!(result, Ok([0; N]), "zero budget, α {a:?}, costs {costs:?}");
         return result;
     }
     let unit = a.iter().zip(costs).fold(0.0, |s, (x, c)| s + x * c);
