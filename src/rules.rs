@@ -68,7 +68,9 @@ pub const MEQ_EFFICIENT_ITERATIONS: usize = 64;
 /// [`Error::NoInformation`]. A NaN moment, or a negative one where the rule
 /// needs a non-negative one, gives [`Error::InvalidMoments`], so it never
 /// reaches `α`. Costs must be finite and positive ([`Error::InvalidCost`]) and
-/// `0 ≤ N·floor ≤ 1` ([`Error::InvalidFloor`]).
+/// `0 ≤ N·floor ≤ 1` ([`Error::InvalidFloor`]). Only cost ratios matter: costs
+/// are divided by the largest one before use, so equal costs give exactly the
+/// α of unit costs, in any unit.
 ///
 /// Pure: the same arguments give the same bits on every target (only `+ − × ÷`
 /// and correctly rounded `sqrt`, in a fixed order).
@@ -88,6 +90,11 @@ pub fn allocate<const N: usize>(
 ) -> Result<Mixture<N>, Error> {
     let spare = spare_mass::<N>(floor)?;
     check_costs(costs)?;
+    // Only cost ratios matter: divided by the largest cost, costs are in (0, 1],
+    // so `c · v` cannot overflow and equal costs are exactly 1 (the cost-free
+    // form). A ratio below the smallest subnormal is kept at it, not 0.
+    let max_cost = costs.iter().fold(0.0_f64, |m, &c| m.max(c));
+    let costs = &costs.map(|c| (c / max_cost).max(f64::from_bits(1)));
     let weights = match rule {
         Rule::MEqEfficient => meq_efficient(moments, costs)?,
         _ => {

@@ -66,3 +66,63 @@ fn zero_cost_budget_with_subnormal_costs_buys_nothing() {
         Err(Error::BudgetTooLarge)
     );
 }
+
+/// `fuzz/` target `rules`: with every cost `f64::MAX`, `InverseVariance`
+/// computed `1 / (c · v)` with `c · v = ∞`, so every weight was 0 and the rule
+/// reported `NoInformation`, where unit costs give `α ∝ 1/v`. Costs are in any
+/// unit and equal costs must cancel, so they are now divided by the largest
+/// one first. The same overflow (or underflow) hit every cost-aware rule at
+/// huge or tiny costs.
+#[test]
+fn equal_costs_cancel_at_any_scale() {
+    let m = |variance, m_eq, second_moment| TechniqueMoments {
+        mu_eq: 1.0,
+        sigma_eq: m_eq / 2.0,
+        m_eq,
+        mu: 1.0,
+        second_moment,
+        variance,
+    };
+    let moments = [m(2.5, 1e150, 1e-300), m(4.0, 2e150, 3e-300)];
+    for rule in Rule::ALL {
+        let unit = allocate(rule, &moments, &[1.0; 2], 0.0).unwrap();
+        for c in [f64::MAX, 1e300, 3.0, 1e-300, f64::MIN_POSITIVE, f64::from_bits(1)] {
+            let equal = allocate(rule, &moments, &[c; 2], 0.0);
+            assert_eq!(equal, Ok(unit), "{rule:?} with costs {c:e}");
+        }
+    }
+    let at_max_cost = allocate(Rule::InverseVariance, &moments, &[f64::MAX; 2], 0.0).unwrap();
+    assert!((at_max_cost.as_array()[0] - 4.0 / 6.5).abs() < 1e-15);
+}
+
+/// Only ratios matter: scaling unequal costs by a power of two gives the same
+/// α bit for bit, also where `c · v` or `m / √c` used to overflow or underflow.
+#[test]
+fn cost_units_do_not_matter() {
+    let moments = [
+        TechniqueMoments {
+            mu_eq: 1.0,
+            sigma_eq: 0.5,
+            m_eq: 1.2,
+            mu: 1.0,
+            second_moment: 2.0,
+            variance: 1.0,
+        },
+        TechniqueMoments {
+            mu_eq: 2.0,
+            sigma_eq: 0.8,
+            m_eq: 2.3,
+            mu: 1.0,
+            second_moment: 7.0,
+            variance: 6.0,
+        },
+    ];
+    for rule in Rule::ALL {
+        let base = allocate(rule, &moments, &[1.0, 6.24], 0.01).unwrap();
+        for k in [-1000, -600, -1, 1, 600, 1000] {
+            let s = 2f64.powi(k);
+            let scaled = allocate(rule, &moments, &[s, 6.24 * s], 0.01);
+            assert_eq!(scaled, Ok(base), "{rule:?} with costs scaled by 2^{k}");
+        }
+    }
+}

@@ -100,6 +100,7 @@ fn run_n<const N: usize>(input: &RulesInput) {
     for rule in Rule::ALL {
         let alpha = allocate_checked(rule, &moments, &costs, floor);
         let Ok(alpha) = alpha else { continue };
+        equal_costs(rule, &moments, &costs, floor);
         scale_invariance(rule, &moments, &costs, floor, &alpha, input.f_scale);
         unit_invariance(rule, &moments, &costs, floor, &alpha, input.cost_scale);
         permutation(rule, &moments, &costs, floor, &alpha, input.swap);
@@ -118,6 +119,13 @@ pub fn documented_weight(rule: Rule, m: &TechniqueMoments, c: f64) -> Option<f64
         Rule::MEq | Rule::MEqEfficient => non_negative(m.m_eq)? / c.sqrt(),
         Rule::InverseSecondMoment => reciprocal(non_negative(m.second_moment)?),
     })
+}
+
+/// Costs divided by the largest, as `allocate` documents (a ratio that
+/// underflows is kept at the smallest subnormal).
+pub fn relative_costs<const N: usize>(costs: &[f64; N]) -> [f64; N] {
+    let max = costs.iter().fold(0.0_f64, |m, &c| m.max(c));
+    costs.map(|c| (c / max).max(f64::from_bits(1)))
 }
 
 /// `w / Σ w` with infinite weights sharing all the mass (the documented
@@ -170,7 +178,9 @@ pub fn allocate_checked<const N: usize>(
         assert_eq!(result, Err(e), "{}", what());
         return result;
     }
-    let weights: [f64; N] = core::array::from_fn(|i| documented_weight(rule, &moments[i], costs[i]).expect("valid"));
+    // Costs are divided by the largest first (only ratios matter).
+    let relative = relative_costs(costs);
+    let weights: [f64; N] = core::array::from_fn(|i| documented_weight(rule, &moments[i], relative[i]).expect("valid"));
     let shares = documented_shares(&weights);
     match (result, shares) {
         (Err(e), None) => assert_eq!(e, Error::NoInformation, "{}", what()),
@@ -196,6 +206,26 @@ pub fn allocate_checked<const N: usize>(
         }
     }
     result
+}
+
+/// "With equal costs the cost factors cancel and each rule is its cost-free
+/// form" (doc of [`Rule`]): all costs equal to the first one give exactly the
+/// α (or error) of unit costs, whatever that cost is.
+fn equal_costs<const N: usize>(rule: Rule, moments: &[TechniqueMoments; N], costs: &[f64; N], floor: f64) {
+    let c = costs[0];
+    if !(c.is_finite() && c > 0.0) {
+        return;
+    }
+    let bits = |r: core::result::Result<Mixture<N>, Error>| r.map(|m| m.as_array().map(f64::to_bits));
+    let equal = allocate_checked(rule, moments, &[c; N], floor);
+    let unit = allocate_checked(rule, moments, &[1.0; N], floor);
+    assert_eq!(
+        bits(equal),
+        bits(unit),
+        "{rule:?}: costs all {c:e} give {:?}, unit costs {:?} (moments {moments:?})",
+        equal.map(|m| *m.as_array()),
+        unit.map(|m| *m.as_array())
+    );
 }
 
 /// `2^k` as an exact float, for `|k| ≤ 1000`.
@@ -250,7 +280,8 @@ fn all_exact<const N: usize>(
 
 /// Scaling `f` by `2^k` scales `μ_eq, σ_eq, M_eq, μ` by `2^k` and `m², v` by
 /// `4^k`; α is invariant, and when every input, every product `c·m²`, `c·v`
-/// and every weight scaled exactly (see [`exact_pair`]) α is the same bits.
+/// (with `c` the cost relative to the largest) and every weight scaled
+/// exactly (see [`exact_pair`]) α is the same bits.
 fn scale_invariance<const N: usize>(
     rule: Rule,
     moments: &[TechniqueMoments; N],
@@ -273,7 +304,8 @@ fn scale_invariance<const N: usize>(
         variance: m.variance * s2,
     });
     let result = allocate_checked(rule, &scaled, costs, floor);
-    if !all_exact(rule, (moments, costs), (&scaled, costs)) {
+    let relative = relative_costs(costs);
+    if !all_exact(rule, (moments, &relative), (&scaled, &relative)) {
         return;
     }
     if rule == Rule::MEqEfficient && moments.iter().any(|m| m.m_eq.is_infinite()) {
@@ -289,11 +321,9 @@ fn scale_invariance<const N: usize>(
     );
 }
 
-/// Costs are in any unit: scaling every cost by `4^j` (so `√c` scales by `2^j`
-/// exactly) leaves α unchanged, bit for bit when every cost, product and
-/// weight scaled exactly. Not checked bit for bit for MEqEfficient, whose
-/// iteration adds `c·V` and `C_T μ²` (both scale, but their roundings need
-/// every intermediate normal); its validity is still checked.
+/// Costs are in any unit: scaling every cost by `4^j` leaves α unchanged, bit
+/// for bit whenever every scaled cost is exact (both normal): `allocate`
+/// divides the costs by the largest first, so it sees the same ratios.
 fn unit_invariance<const N: usize>(
     rule: Rule,
     moments: &[TechniqueMoments; N],
@@ -308,7 +338,8 @@ fn unit_invariance<const N: usize>(
     }
     let scaled = costs.map(|c| c * pow2(2 * j));
     let result = allocate_checked(rule, moments, &scaled, floor);
-    if rule == Rule::MEqEfficient || !all_exact(rule, (moments, costs), (moments, &scaled)) {
+    let normal = |x: f64| x.is_finite() && x.abs() > f64::MIN_POSITIVE;
+    if !costs.iter().zip(&scaled).all(|(&a, &b)| normal(a) && normal(b)) {
         return;
     }
     assert_eq!(
