@@ -45,8 +45,8 @@ if [[ $toolchain == auto ]]; then
     if rustup toolchain list 2>/dev/null | grep -q '^nightly'; then toolchain=nightly; else toolchain=stable; fi
 fi
 case $toolchain in
-    stable) cargo_fuzz=(cargo fuzz); sanitizer=(-s none) ;;
-    nightly) cargo_fuzz=(cargo +nightly fuzz); sanitizer=(-s address) ;;
+    stable) cargo_fuzz=(cargo fuzz); sanitizer=(-s none); target_dir="$fuzz_dir/target" ;;
+    nightly) cargo_fuzz=(cargo +nightly fuzz); sanitizer=(-s address); target_dir="$fuzz_dir/target/nightly" ;;
     *) echo "FUZZ_TOOLCHAIN must be stable, nightly or auto, not '$toolchain'" >&2; exit 2 ;;
 esac
 
@@ -66,13 +66,14 @@ fi
 mkdir -p "$work"
 
 echo "=== building ${targets[*]} ($toolchain, ${sanitizer[*]})"
+build=("${cargo_fuzz[@]}" build "${sanitizer[@]}" --target-dir "$target_dir")
 if [[ $# -gt 0 ]]; then
-    for t in "${targets[@]}"; do "${cargo_fuzz[@]}" build "${sanitizer[@]}" "$t"; done
+    for t in "${targets[@]}"; do "${build[@]}" "$t"; done
 else
-    "${cargo_fuzz[@]}" build "${sanitizer[@]}"
+    "${build[@]}"
 fi
 triple=$(rustc -vV | sed -n 's/^host: //p')
-bin_dir="$fuzz_dir/target/$triple/release"
+bin_dir="$target_dir/$triple/release"
 
 failed=()
 summary=()
@@ -104,13 +105,16 @@ for t in "${targets[@]}"; do
         "$([[ $status -eq 0 ]] && echo ok || echo "FAILED ($status)")")")
     if [[ $status -ne 0 ]]; then
         failed+=("$t")
-        grep -E 'panicked|ERROR: libFuzzer|SUMMARY' "$log" | head -5 || true
+        grep -E -A4 'panicked' "$log" | grep -v '^stack backtrace' | head -8 || true
+        grep -E 'ERROR: libFuzzer|SUMMARY' "$log" | head -3 || true
         for a in "$artifacts"/*; do
             [[ -f $a ]] || continue
             echo "--- $t artifact: $a"
             echo "    base64: $(base64 -w0 "$a")"
             echo "    reproduce: $bin_dir/$t $a"
-            "${cargo_fuzz[@]}" fmt "${sanitizer[@]}" "$t" "$a" 2>/dev/null | sed 's/^/    /' | head -80 || true
+            echo "    decoded:"
+            "${cargo_fuzz[@]}" fmt "${sanitizer[@]}" --target-dir "$target_dir" "$t" "$a" 2>&1 |
+                grep -Ev '^ *(Compiling|Finished|Running|Output of)' | sed 's/^/    /' | head -120 || true
         done
         echo "--- last lines of $log"
         tail -40 "$log"
