@@ -117,8 +117,8 @@ pub fn moments_valid(m: &TechniqueMoments) {
     }
 }
 
-/// An estimate a caller may use: value finite (and within `MAX_ABS · N` for a
-/// sum of N means), standard error never NaN and never negative.
+/// An estimate a caller may use: value finite, at least one sample, standard
+/// error (and variance) never NaN and never negative.
 pub fn estimate(e: &Estimate) {
     assert!(e.value.is_finite(), "estimate value {:e}", e.value);
     assert!(!e.standard_error.is_nan(), "standard error NaN");
@@ -380,7 +380,8 @@ pub fn sample_error<const N: usize>(technique: usize, f: f64, pdfs: &[f64; N]) -
     None
 }
 
-/// `|Σ α_k|`-relative closeness of two mixtures (for rounding-level comparisons).
+/// The largest absolute difference between two weight vectors (for
+/// rounding-level comparisons of mixtures).
 pub fn max_abs_diff<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
     a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
 }
