@@ -60,6 +60,8 @@ pub trait Float:
     const MAX_ABS: Self;
     /// A count of zero.
     const NO_COUNT: Self::Count;
+    /// The smallest positive (subnormal) value.
+    const MIN_SUBNORMAL: Self;
 
     /// What a [`crate::RunningMoments`] keeps beyond its mean and sum of
     /// squared deviations: nothing (`()`) for `f64`; for `f32`, the rounding
@@ -120,6 +122,7 @@ impl Float for f64 {
     /// `2^510`.
     const MAX_ABS: Self = 3.351_951_982_485_649_3e153;
     const NO_COUNT: u64 = 0;
+    const MIN_SUBNORMAL: Self = f64::from_bits(1);
 
     fn welford(mean: Self, sum_sq_dev: Self, (): (), x: Self, n: Self) -> (Self, Self, ()) {
         let delta = x - mean;
@@ -184,6 +187,7 @@ impl Float for f32 {
     /// `2^62`.
     const MAX_ABS: Self = 4.611_686e18;
     const NO_COUNT: u32 = 0;
+    const MIN_SUBNORMAL: Self = f32::from_bits(1);
 
     fn welford(
         mean: Self,

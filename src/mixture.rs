@@ -69,7 +69,8 @@ impl<const N: usize, F: Float> Mixture<N, F> {
     }
 
     /// The defensive mixture `α_min + (1 − N α_min) · α`: every weight is at
-    /// least `floor`. [`Error::InvalidFloor`] unless `0 ≤ floor` and `N · floor ≤ 1`.
+    /// least `floor`. [`Error::InvalidFloor`] unless `0 ≤ floor` and `N · floor ≤ 1`
+    /// (checked as `floor ≤ 1/N` too, so that `1/N` is never below the floor).
     pub fn with_floor(&self, floor: F) -> Result<Self, Error> {
         let spare = spare_mass::<N, F>(floor)?;
         Ok(self.floored(floor, spare))
@@ -84,9 +85,14 @@ impl<const N: usize, F: Float> Mixture<N, F> {
 }
 
 /// `1 − N · floor`, the mass the rule distributes above the floor.
+///
+/// `N · floor ≤ 1` is checked as `floor ≤ 1/N` too (both rounded): the
+/// rounded product alone accepts floors up to an ulp above `1/N` (for N = 3,
+/// `3 · next_up(1/3)` rounds to 1), and the equal weights `1/N` every
+/// allocator starts from would then be below the floor.
 pub(crate) fn spare_mass<const N: usize, F: Float>(floor: F) -> Result<F, Error> {
     let reserved = F::from_usize(N) * floor;
-    if floor >= F::ZERO && reserved <= F::ONE {
+    if floor >= F::ZERO && floor <= F::ONE / F::from_usize(N) && reserved <= F::ONE {
         Ok(F::ONE - reserved)
     } else {
         Err(Error::InvalidFloor)

@@ -90,7 +90,9 @@ pub const MEQ_EFFICIENT_ITERATIONS: usize = 64;
 /// [`Error::NoInformation`]. A NaN moment, or a negative one where the rule
 /// needs a non-negative one, gives [`Error::InvalidMoments`], so it never
 /// reaches `α`. Costs must be finite and positive ([`Error::InvalidCost`]) and
-/// `0 ≤ N·floor ≤ 1` ([`Error::InvalidFloor`]).
+/// `0 ≤ N·floor ≤ 1` ([`Error::InvalidFloor`]). Only cost ratios matter: costs
+/// are divided by the largest one before use, so equal costs give exactly the
+/// α of unit costs, in any unit.
 ///
 /// Pure: the same arguments give the same bits on every target (only `+ − × ÷`
 /// and correctly rounded `sqrt`, in a fixed order).
@@ -110,6 +112,10 @@ pub fn allocate<const N: usize, F: Float>(
 ) -> Result<Mixture<N, F>, Error> {
     let spare = spare_mass::<N, F>(floor)?;
     check_costs(costs)?;
+    // Only cost ratios matter: divided by the largest cost, costs are in (0, 1],
+    // so `c · v` cannot overflow and equal costs are exactly 1 (the cost-free
+    // form). A ratio below the smallest subnormal is kept at it, not 0.
+    let costs = &relative_costs(costs);
     let weights = match rule {
         Rule::MEqEfficient => meq_efficient(moments, costs)?,
         Rule::Optimal => return Err(Error::RequiresSamples),
@@ -122,6 +128,15 @@ pub fn allocate<const N: usize, F: Float>(
         }
     };
     Ok(weights.floored(floor, spare))
+}
+
+/// Costs divided by the largest, in `(0, 1]`: only their ratios matter, so
+/// `c · v` cannot overflow and equal costs are exactly 1 (the cost-free form).
+/// A ratio below the smallest subnormal is kept at it, never 0. The costs must
+/// have passed [`check_costs`].
+pub(crate) fn relative_costs<const N: usize, F: Float>(costs: &[F; N]) -> [F; N] {
+    let max_cost = costs.iter().fold(F::ZERO, |m, &c| m.max(c));
+    costs.map(|c| (c / max_cost).max(F::MIN_SUBNORMAL))
 }
 
 /// Fails unless every cost is finite and positive.
