@@ -29,8 +29,8 @@
 
 use crate::error::Error;
 use crate::float::Float;
-use crate::mixture::{normalise, spare_mass, Mixture};
-use crate::rules::{check_costs, relative_costs};
+use crate::mixture::{normalise, Mixture};
+use crate::rules::checked_floor_and_costs;
 
 /// The largest factor by which one [`optimal_step`] ratio `r_i` moves `ŵ_i`
 /// (before squaring): `r_i` is clipped to `[1/4, 4]`, so one step changes a
@@ -82,10 +82,8 @@ pub fn optimal_step<const N: usize, F: Float>(
     costs: &[F; N],
     floor: F,
 ) -> Result<Mixture<N, F>, Error> {
-    let spare = spare_mass::<N, F>(floor)?;
-    check_costs(costs)?;
-    // As in `allocate`: only cost ratios matter, and they cannot overflow.
-    let costs = &relative_costs(costs);
+    let (spare, costs) = checked_floor_and_costs(floor, costs)?;
+    let costs = &costs;
     if let Some(technique) = gradient.iter().position(|g| !(g.is_finite() && *g >= F::ZERO)) {
         return Err(Error::InvalidMoments { technique });
     }

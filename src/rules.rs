@@ -110,12 +110,8 @@ pub fn allocate<const N: usize, F: Float>(
     costs: &[F; N],
     floor: F,
 ) -> Result<Mixture<N, F>, Error> {
-    let spare = spare_mass::<N, F>(floor)?;
-    check_costs(costs)?;
-    // Only cost ratios matter: divided by the largest cost, costs are in (0, 1],
-    // so `c · v` cannot overflow and equal costs are exactly 1 (the cost-free
-    // form). A ratio below the smallest subnormal is kept at it, not 0.
-    let costs = &relative_costs(costs);
+    let (spare, costs) = checked_floor_and_costs(floor, costs)?;
+    let costs = &costs;
     let weights = match rule {
         Rule::MEqEfficient => meq_efficient(moments, costs)?,
         Rule::Optimal => return Err(Error::RequiresSamples),
@@ -130,11 +126,24 @@ pub fn allocate<const N: usize, F: Float>(
     Ok(weights.floored(floor, spare))
 }
 
+/// The checks every rule makes first, in order: the floor
+/// ([`Error::InvalidFloor`]), then the costs ([`Error::InvalidCost`]). Returns
+/// the spare mass `1 − N·floor` and the costs relative to the largest (only
+/// their ratios matter, and relative costs cannot overflow `c · v`).
+pub(crate) fn checked_floor_and_costs<const N: usize, F: Float>(
+    floor: F,
+    costs: &[F; N],
+) -> Result<(F, [F; N]), Error> {
+    let spare = spare_mass::<N, F>(floor)?;
+    check_costs(costs)?;
+    Ok((spare, relative_costs(costs)))
+}
+
 /// Costs divided by the largest, in `(0, 1]`: only their ratios matter, so
 /// `c · v` cannot overflow and equal costs are exactly 1 (the cost-free form).
 /// A ratio below the smallest subnormal is kept at it, never 0. The costs must
 /// have passed [`check_costs`].
-pub(crate) fn relative_costs<const N: usize, F: Float>(costs: &[F; N]) -> [F; N] {
+fn relative_costs<const N: usize, F: Float>(costs: &[F; N]) -> [F; N] {
     let max_cost = costs.iter().fold(F::ZERO, |m, &c| m.max(c));
     costs.map(|c| (c / max_cost).max(F::MIN_SUBNORMAL))
 }
