@@ -15,10 +15,14 @@ cd "$here"
 RAM_BUDGET_F32_N3="${RAM_BUDGET_F32_N3:-128}"
 RAM_BUDGET_F64_N3="${RAM_BUDGET_F64_N3:-256}"
 # The RAM budgets are issue 5's. The code limits are regression limits, about
-# 10 % above the measured size of the whole API (14 642 / 23 076 bytes since
-# Rule::Optimal); issue 5's goal of 8 KiB is not met (EMBEDDED.md).
+# 10 % above the measured size of the whole API (14 842 / 23 244 bytes);
+# issue 5's 8 KiB is not met by the whole API (EMBEDDED.md).
 CODE_BUDGET_F32="${CODE_BUDGET_F32:-16384}"
 CODE_BUDGET_F64="${CODE_BUDGET_F64:-25600}"
+# Issue 5's 8 KiB, met and enforced for the f32 one-sample hot path alone (new,
+# record, update under any rule, select_rng, estimate), the part a firmware
+# that only samples adaptively links.
+CODE_BUDGET_HOT_PATH="${CODE_BUDGET_HOT_PATH:-8192}"
 QEMU_TIMEOUT="${QEMU_TIMEOUT:-300}"
 
 target=thumbv7em-none-eabihf
@@ -94,13 +98,15 @@ probe_size() { # features -> API bytes
         cargo build -q --release -p panic-never --no-default-features --features "$features"
     fi
     text="$(text_size "$out/panic-never")"
-    body="$("$nm_tool" -S --radix=d "$out/panic-never" | awk '$4 ~ /panic_never3api8exercise/ { s += $2 } END { print s + 0 }')"
+    body="$("$nm_tool" -S --radix=d "$out/panic-never" | awk '$4 ~ /panic_never3(api|hot)8exercise/ { s += $2 } END { print s + 0 }')"
     echo "$text $body"
 }
 read -r base_text _ <<<"$(probe_size "")"
 read -r f32_text f32_body <<<"$(probe_size f32)"
 read -r f64_text f64_body <<<"$(probe_size f64)"
 read -r both_text both_body <<<"$(probe_size f32,f64)"
+read -r hot_text hot_body <<<"$(probe_size hot-path)"
+code_hot=$((hot_text - base_text - hot_body))
 code_f32=$((f32_text - base_text - f32_body))
 code_f64=$((f64_text - base_text - f64_body))
 code_both=$((both_text - base_text - both_body))
@@ -110,6 +116,7 @@ code_both=$((both_text - base_text - both_body))
     echo "| f32 | $f32_text | $base_text | $f32_body | $code_f32 |"
     echo "| f64 | $f64_text | $base_text | $f64_body | $code_f64 |"
     echo "| f32 + f64 | $both_text | $base_text | $both_body | $code_both |"
+    echo "| f32 hot path | $hot_text | $base_text | $hot_body | $code_hot |"
 } | tee "$report/footprint.md"
 cargo build -q --release -p panic-never
 echo "misalloc's own out-of-line functions in the f32 + f64 probe (the rest is inlined into the probe's call sites):"
@@ -144,6 +151,7 @@ check "state SampleAllocator<3, f32>" "$f32_n3" "$RAM_BUDGET_F32_N3"
 check "state SampleAllocator<3, f64>" "$f64_n3" "$RAM_BUDGET_F64_N3"
 check "code of the f32 API" "$code_f32" "$CODE_BUDGET_F32"
 check "code of the f64 API" "$code_f64" "$CODE_BUDGET_F64"
+check "code of the f32 one-sample hot path" "$code_hot" "$CODE_BUDGET_HOT_PATH"
 [ "$status" = 0 ] || fail "a footprint budget is exceeded"
 
 echo

@@ -8,6 +8,9 @@
 //! and the same opaque inputs, without the crate. `run.sh` takes the
 //! difference of `.text` sizes as the code size of the API.
 //!
+//! Feature `hot-path` (alone) is the one-sample hot path only, in `f32`:
+//! what a firmware that only records, updates, selects and estimates links.
+//!
 //! Feature `deliberate-panic` adds an out-of-bounds index; the link must fail.
 #![no_std]
 #![no_main]
@@ -41,6 +44,22 @@ impl rand_core::TryRng for Xorshift {
     }
 }
 
+/// Runs `call` out of line, so that the API code it inlines is a function
+/// of its own (`panic_never::keep::<..>`), not part of `exercise`;
+/// the result goes to `black_box`.
+#[cfg(any(feature = "f32", feature = "f64", feature = "hot-path"))]
+#[inline(never)]
+fn keep<R>(call: impl FnOnce() -> R) {
+    black_box(call());
+}
+
+/// [`keep`] for a call whose result the probe goes on using.
+#[cfg(any(feature = "f32", feature = "f64", feature = "hot-path"))]
+#[inline(never)]
+fn make<R>(call: impl FnOnce() -> R) -> R {
+    black_box(call())
+}
+
 #[cfg(any(feature = "f32", feature = "f64"))]
 mod api {
     use core::hint::black_box;
@@ -51,24 +70,10 @@ mod api {
         TechniqueSequence,
     };
 
-    use super::Xorshift;
+    use super::{keep, make, Xorshift};
 
     fn f<F: Float>(x: f64) -> F {
         black_box(F::from_f64(x))
-    }
-
-    /// Runs `call` out of line, so that the API code it inlines is a function
-    /// of its own (`panic_never::api::keep::<..>`), not part of `exercise`;
-    /// the result goes to `black_box`.
-    #[inline(never)]
-    fn keep<R>(call: impl FnOnce() -> R) {
-        black_box(call());
-    }
-
-    /// [`keep`] for a call whose result the probe goes on using.
-    #[inline(never)]
-    fn make<R>(call: impl FnOnce() -> R) -> R {
-        black_box(call())
     }
 
     fn pdfs<F: Float>() -> [F; 3] {
@@ -200,6 +205,31 @@ mod api {
     }
 }
 
+/// The one-sample hot path a typical firmware links, and nothing else:
+/// configure, record, update, select and read the estimate, in `f32`
+/// (feature `hot-path`; measured alone, for the footprint table).
+#[cfg(feature = "hot-path")]
+mod hot {
+    use core::hint::black_box;
+
+    use misalloc::{Config, Rule, SampleAllocator};
+
+    use super::{keep, make, Xorshift};
+
+    #[inline(never)]
+    pub fn exercise() {
+        let config = make(|| Config::<3, f32>::new(black_box(Rule::MEq)));
+        let Ok(mut mis) = make(|| SampleAllocator::new(config)) else {
+            return;
+        };
+        let mut rng = Xorshift(black_box(0x1234_5678_9abc_def0));
+        let technique = make(|| mis.select_rng(&mut rng));
+        keep(|| mis.record(technique, black_box(2.0), &black_box([0.3, 0.5, 0.2])).ok());
+        keep(|| mis.update());
+        keep(|| mis.estimate());
+    }
+}
+
 #[entry]
 fn main() -> ! {
     #[cfg(feature = "f32")]
@@ -209,6 +239,8 @@ fn main() -> ! {
         api::exercise::<f64>();
         api::f64_only();
     }
+    #[cfg(feature = "hot-path")]
+    hot::exercise();
     #[cfg(feature = "deliberate-panic")]
     black_box(black_box(&[1u8][..])[black_box(5)]);
     black_box(Xorshift(black_box(1)));
