@@ -11,6 +11,9 @@
 //!
 //! Arguments: mode (`record`, `record_optimal` (the same under
 //! `Rule::Optimal`, which also keeps the gradient window), `baseline`,
+//! `validated` (the baseline with each sample checked as `record` checks it,
+//! through `one_sample_balance`), `estimated` (that, plus the one-sample
+//! estimate's Welford stream),
 //! `select_u`, `select_rng`, `update` and `update_optimal` (one `update` per
 //! pre-drawn sample, each on a fresh copy of a state that has recorded the
 //! 1024 samples, so `Rule::Optimal` steps from a full window; the copy is
@@ -20,7 +23,7 @@
 //! counts, divided by the extra samples, is the count per sample (setup
 //! cancels); BENCHMARKS.md lists them.
 
-use misalloc::{Config, Rule, SampleAllocator};
+use misalloc::{one_sample_balance, Config, Rule, RunningMoments, SampleAllocator};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
 use std::hint::black_box;
@@ -60,6 +63,35 @@ fn run<const N: usize>(mode: &str, passes: usize) {
             }
             println!("{}", black_box(sum));
         }
+        // Rungs between the baseline and `record`, on the public API only:
+        // `validated` checks each sample as `record` does and sums `f/q`
+        // (`one_sample_balance`); `estimated` also keeps the one-sample
+        // estimate's Welford stream with its overflow refusal. `record` adds
+        // the drawing technique's two learning streams and the staging.
+        "validated" => {
+            let mixture = *mis.mixture();
+            let mut sum = 0.0;
+            for _ in 0..passes {
+                for (i, f, pdfs) in black_box(&samples[..]) {
+                    if let Ok(contribution) = one_sample_balance(&mixture, *i, *f, pdfs) {
+                        sum += contribution;
+                    }
+                }
+            }
+            println!("{}", black_box(sum));
+        }
+        "estimated" => {
+            let mixture = *mis.mixture();
+            let mut estimate = RunningMoments::new();
+            for _ in 0..passes {
+                for (i, f, pdfs) in black_box(&samples[..]) {
+                    if let Ok(contribution) = one_sample_balance(&mixture, *i, *f, pdfs) {
+                        let _ = black_box(estimate.push(contribution));
+                    }
+                }
+            }
+            println!("{:?}", black_box(estimate));
+        }
         "select_u" => {
             let mut acc = 0;
             for _ in 0..passes {
@@ -90,7 +122,7 @@ fn run<const N: usize>(mode: &str, passes: usize) {
             println!("{updated}");
         }
         other => eprintln!(
-            "unknown mode {other:?}: record, record_optimal, baseline, select_u, select_rng, update or update_optimal"
+            "unknown mode {other:?}: record, record_optimal, baseline, validated, estimated, select_u, select_rng, update or update_optimal"
         ),
     }
 }
