@@ -299,7 +299,7 @@ impl<F: Float> RunningEstimate<F> {
     /// [`Error::Overflow`] if a running sum would overflow; nothing changes then.
     pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
         let weighted_sum = self.weighted_sum + other.weighted_sum;
-        if !weighted_sum.is_finite() || weighted_sum.is_nan() {
+        if !weighted_sum.is_finite() {
             return Err(Error::Overflow);
         }
         let weighted_variance = self.weighted_variance + other.weighted_variance;

@@ -64,15 +64,24 @@ impl Rule {
     ];
 
     /// The rules that are functions of [`TechniqueMoments`] and costs alone,
-    /// which [`allocate`] computes: every rule but [`Rule::Optimal`].
-    pub const MOMENT_RULES: [Rule; 6] = [
-        Rule::Equal,
-        Rule::InverseVariance,
-        Rule::SigmaEq,
-        Rule::MEq,
-        Rule::InverseSecondMoment,
-        Rule::MEqEfficient,
-    ];
+    /// which [`allocate`] computes: every rule but [`Rule::Optimal`]
+    /// ([`Rule::ALL`] without its last entry).
+    // Evaluated at compile time, so an index out of range is a build error,
+    // never a runtime panic.
+    #[allow(clippy::indexing_slicing)]
+    pub const MOMENT_RULES: [Rule; 6] = {
+        assert!(
+            matches!(Rule::ALL[6], Rule::Optimal),
+            "Optimal must stay last in Rule::ALL"
+        );
+        let mut rules = [Rule::Equal; 6];
+        let mut k = 0;
+        while k < rules.len() {
+            rules[k] = Rule::ALL[k];
+            k += 1;
+        }
+        rules
+    };
 }
 
 /// The iteration cap of [`Rule::MEqEfficient`]. On SPEC Example 1 the iteration
