@@ -70,15 +70,21 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// is `f64`, `SampleAllocator::<3, f32>::new(..)` is `f32`.
     pub fn new(config: Config<N, F>) -> Result<Self, Error> {
         config.validate()?;
-        Ok(SampleAllocator {
+        Ok(Self::without_samples(config, Mixture::uniform(), false))
+    }
+
+    /// A state that has seen no sample, with the given configuration, `α` and
+    /// frozen flag.
+    fn without_samples(config: Config<N, F>, mixture: Mixture<N, F>, frozen: bool) -> Self {
+        SampleAllocator {
             config,
             techniques: [TechniqueAccumulator::empty(); N],
-            mixture: Mixture::uniform(),
+            mixture,
             one_sample: RunningMoments::empty(),
             gradient: [F::ZERO; N],
             gradient_count: 0,
-            frozen: false,
-        })
+            frozen,
+        }
     }
 
     /// An empty state with this state's configuration, `α` and frozen flag:
@@ -97,15 +103,7 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// # Ok::<(), misalloc::Error>(())
     /// ```
     pub fn fork(&self) -> Self {
-        SampleAllocator {
-            config: self.config,
-            techniques: [TechniqueAccumulator::empty(); N],
-            mixture: self.mixture,
-            one_sample: RunningMoments::empty(),
-            gradient: [F::ZERO; N],
-            gradient_count: 0,
-            frozen: self.frozen,
-        }
+        Self::without_samples(self.config, self.mixture, self.frozen)
     }
 
     /// The configuration.
