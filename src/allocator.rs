@@ -5,13 +5,13 @@ use crate::accumulator::{RunningMoments, TechniqueAccumulator};
 use crate::budget::{cost_budget, sample_budget};
 use crate::config::Config;
 use crate::error::Error;
-use crate::estimators::{mixture_ratio, Batch, Estimate};
+use crate::estimators::{ratio_to_density, Batch, Estimate};
 use crate::float::Float;
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
 use crate::optimal::{merge_gradient, optimal_step, push_gradient};
 use crate::rules::{allocate, Rule};
-use crate::sample::check;
+use crate::sample::{check, CheckedSample};
 use crate::selection::{select, select_rng};
 
 /// What [`SampleAllocator::update`] did.
@@ -148,10 +148,12 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// square, or a running sum of squares, would overflow; this is where
     /// subnormal pdfs end). Negative `f` is valid. Time linear in `N`.
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<F, Error> {
-        let learned = self.learned(technique, f, pdfs)?;
-        let contribution = mixture_ratio(&self.mixture, f, pdfs)?;
+        let sample = check(technique, f, pdfs)?;
+        let learned = self.learned(&sample)?;
+        let q = self.mixture.density(pdfs);
+        let contribution = ratio_to_density(f, q)?;
         let one_sample = self.one_sample.pushed(contribution)?;
-        let window = self.windowed(f, pdfs)?;
+        let window = self.window_with(contribution, q, pdfs)?;
         self.commit(learned);
         self.one_sample = one_sample;
         self.commit_window(window);
@@ -162,7 +164,7 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// samples evaluated by another estimator (a multi-sample batch, say). Same
     /// errors as [`SampleAllocator::record`] except [`Error::ZeroMixtureDensity`].
     pub fn learn(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
-        let learned = self.learned(technique, f, pdfs)?;
+        let learned = self.learned(&check(technique, f, pdfs)?)?;
         let window = self.windowed(f, pdfs)?;
         self.commit(learned);
         self.commit_window(window);
@@ -178,8 +180,9 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         f: F,
         pdfs: &[F; N],
     ) -> Result<(), Error> {
-        let learned = self.learned(technique, f, pdfs)?;
-        let staged = batch.staged(technique, f, pdfs)?;
+        let sample = check(technique, f, pdfs)?;
+        let learned = self.learned(&sample)?;
+        let staged = batch.staged(&sample, f, pdfs)?;
         let window = self.windowed(f, pdfs)?;
         self.commit(learned);
         self.commit_window(window);
@@ -189,13 +192,13 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
 
     /// The checked sample's technique and its accumulator with the sample
     /// added, computed aside so that a later error can still leave `self` as it was.
-    fn learned(&self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(usize, TechniqueAccumulator<F>), Error> {
-        let sample = check(technique, f, pdfs)?;
+    fn learned(&self, sample: &CheckedSample<F>) -> Result<(usize, TechniqueAccumulator<F>), Error> {
+        let technique = sample.technique;
         let current = self
             .techniques
-            .get(sample.technique)
+            .get(technique)
             .ok_or(Error::TechniqueOutOfRange { technique, count: N })?;
-        Ok((sample.technique, current.pushed(sample.f_over_sum, sample.f_over_own)?))
+        Ok((technique, current.pushed(sample.f_over_sum, sample.f_over_own)?))
     }
 
     /// The gradient window of [`Rule::Optimal`] with a checked sample added;
@@ -205,14 +208,21 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         if self.config.get_rule() != Rule::Optimal {
             return Ok(None);
         }
-        match mixture_ratio(&self.mixture, f, pdfs) {
-            Ok(ratio) => {
-                let q = self.mixture.density(pdfs);
-                push_gradient(&self.gradient, self.gradient_count, ratio, q, pdfs).map(Some)
-            }
+        let q = self.mixture.density(pdfs);
+        match ratio_to_density(f, q) {
+            Ok(ratio) => self.window_with(ratio, q, pdfs),
             Err(Error::ZeroMixtureDensity) => Ok(None),
             Err(e) => Err(e),
         }
+    }
+
+    /// [`SampleAllocator::windowed`] for a sample whose `q_α(x)` and `f/q_α`
+    /// the caller has already computed.
+    fn window_with(&self, ratio: F, q: F, pdfs: &[F; N]) -> Result<Option<([F; N], u16)>, Error> {
+        if self.config.get_rule() != Rule::Optimal {
+            return Ok(None);
+        }
+        push_gradient(&self.gradient, self.gradient_count, ratio, q, pdfs).map(Some)
     }
 
     fn commit_window(&mut self, window: Option<([F; N], u16)>) {

@@ -3,7 +3,7 @@
 use crate::accumulator::RunningMoments;
 use crate::error::Error;
 use crate::float::Float;
-use crate::sample::{bounded, check};
+use crate::sample::{bounded, check, CheckedSample};
 
 /// An estimate of `μ = ∫ f` with its standard error.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,16 +43,11 @@ pub fn one_sample_balance<const N: usize, F: Float>(
     pdfs: &[F; N],
 ) -> Result<F, Error> {
     check(technique, f, pdfs)?;
-    mixture_ratio(mixture, f, pdfs)
+    ratio_to_density(f, mixture.density(pdfs))
 }
 
-/// `f / q_α` for a checked sample.
-pub(crate) fn mixture_ratio<const N: usize, F: Float>(
-    mixture: &crate::Mixture<N, F>,
-    f: F,
-    pdfs: &[F; N],
-) -> Result<F, Error> {
-    let q = mixture.density(pdfs);
+/// `f / q` for a checked sample at mixture density `q = q_α(x)`.
+pub(crate) fn ratio_to_density<F: Float>(f: F, q: F) -> Result<F, Error> {
     if q == F::ZERO {
         return Err(Error::ZeroMixtureDensity);
     }
@@ -132,15 +127,15 @@ impl<const N: usize, F: Float> Batch<N, F> {
     /// Bad input gets the errors of [`crate::SampleAllocator::record`], a sample
     /// beyond the plan [`Error::BatchFull`]; on error nothing changes.
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
-        let staged = self.staged(technique, f, pdfs)?;
+        let staged = self.staged(&check(technique, f, pdfs)?, f, pdfs)?;
         self.commit(staged);
         Ok(())
     }
 
-    /// The streams of `technique` with one more sample, computed aside so that
-    /// a later error can still leave `self` as it was.
-    pub(crate) fn staged(&self, technique: usize, f: F, pdfs: &[F; N]) -> Result<StagedSample<F>, Error> {
-        let sample = check(technique, f, pdfs)?;
+    /// The streams of the checked sample's technique with the sample added,
+    /// computed aside so that a later error can still leave `self` as it was.
+    pub(crate) fn staged(&self, sample: &CheckedSample<F>, f: F, pdfs: &[F; N]) -> Result<StagedSample<F>, Error> {
+        let technique = sample.technique;
         let planned = self.planned.get(technique).copied().unwrap_or(0);
         if self.recorded(technique) >= u64::from(planned) {
             return Err(Error::BatchFull { technique });
