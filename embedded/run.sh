@@ -15,7 +15,7 @@ cd "$here"
 RAM_BUDGET_F32_N3="${RAM_BUDGET_F32_N3:-128}"
 RAM_BUDGET_F64_N3="${RAM_BUDGET_F64_N3:-256}"
 # The RAM budgets are issue 5's. The code limits are regression limits, about
-# 10 % above the measured size of the whole API (14 834 / 23 436 bytes);
+# 10 % above the measured size of the whole API (14 834 / 23 428 bytes);
 # issue 5's 8 KiB is not met by the whole API (EMBEDDED.md).
 CODE_BUDGET_F32="${CODE_BUDGET_F32:-16384}"
 CODE_BUDGET_F64="${CODE_BUDGET_F64:-25600}"
