@@ -4,8 +4,9 @@
 use crate::accumulator::{RunningMoments, TechniqueAccumulator};
 use crate::budget::{cost_budget, sample_budget};
 use crate::config::Config;
+use crate::density::{weighted_ratio, WeightedRatio};
 use crate::error::Error;
-use crate::estimators::{ratio_to_density, Batch, Estimate};
+use crate::estimators::{Batch, Estimate};
 use crate::float::Float;
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
@@ -150,14 +151,13 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<F, Error> {
         let sample = check(technique, f, pdfs)?;
         let learned = self.learned(&sample)?;
-        let q = self.mixture.density(pdfs);
-        let contribution = ratio_to_density(f, q)?;
-        let one_sample = self.one_sample.pushed(contribution)?;
-        let window = self.window_with(contribution, q, pdfs)?;
+        let density = weighted_ratio(f, self.mixture.as_array(), pdfs)?;
+        let one_sample = self.one_sample.pushed(density.ratio)?;
+        let window = self.window_with(&density, pdfs);
         self.commit(learned);
         self.one_sample = one_sample;
         self.commit_window(window);
-        Ok(contribution)
+        Ok(density.ratio)
     }
 
     /// Learns from a sample without adding it to the one-sample estimate: for
@@ -165,7 +165,7 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// errors as [`SampleAllocator::record`] except [`Error::ZeroMixtureDensity`].
     pub fn learn(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
         let learned = self.learned(&check(technique, f, pdfs)?)?;
-        let window = self.windowed(f, pdfs)?;
+        let window = self.windowed(f, pdfs);
         self.commit(learned);
         self.commit_window(window);
         Ok(())
@@ -183,7 +183,7 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         let sample = check(technique, f, pdfs)?;
         let learned = self.learned(&sample)?;
         let staged = batch.staged(&sample, f, pdfs)?;
-        let window = self.windowed(f, pdfs)?;
+        let window = self.windowed(f, pdfs);
         self.commit(learned);
         self.commit_window(window);
         batch.commit(staged);
@@ -203,26 +203,23 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
 
     /// The gradient window of [`Rule::Optimal`] with a checked sample added;
     /// `None` under every other rule (nothing to stage or copy on their hot
-    /// path), or where `q_α(x) = 0`.
-    fn windowed(&self, f: F, pdfs: &[F; N]) -> Result<Option<([F; N], u16)>, Error> {
+    /// path), or where `q_α(x) = 0` or `f/q_α` is beyond the float range (the
+    /// sample then carries no usable gradient term; it is still learned from).
+    fn windowed(&self, f: F, pdfs: &[F; N]) -> Option<([F; N], u16)> {
         if self.config.get_rule() != Rule::Optimal {
-            return Ok(None);
+            return None;
         }
-        let q = self.mixture.density(pdfs);
-        match ratio_to_density(f, q) {
-            Ok(ratio) => self.window_with(ratio, q, pdfs),
-            Err(Error::ZeroMixtureDensity) => Ok(None),
-            Err(e) => Err(e),
-        }
+        let density = weighted_ratio(f, self.mixture.as_array(), pdfs).ok()?;
+        self.window_with(&density, pdfs)
     }
 
-    /// [`SampleAllocator::windowed`] for a sample whose `q_α(x)` and `f/q_α`
-    /// the caller has already computed.
-    fn window_with(&self, ratio: F, q: F, pdfs: &[F; N]) -> Result<Option<([F; N], u16)>, Error> {
+    /// [`SampleAllocator::windowed`] for a sample whose `f/q_α` the caller has
+    /// already computed.
+    fn window_with(&self, density: &WeightedRatio<F>, pdfs: &[F; N]) -> Option<([F; N], u16)> {
         if self.config.get_rule() != Rule::Optimal {
-            return Ok(None);
+            return None;
         }
-        push_gradient(&self.gradient, self.gradient_count, ratio, q, pdfs).map(Some)
+        Some(push_gradient(&self.gradient, self.gradient_count, density, pdfs))
     }
 
     fn commit_window(&mut self, window: Option<([F; N], u16)>) {

@@ -49,8 +49,9 @@ pub enum Error {
         /// The technique whose cost it was.
         technique: usize,
     },
-    /// The defensive floor was negative, NaN, or `N · floor > 1` (checked as
-    /// `floor > 1/N` in `f64`).
+    /// The defensive floor was negative, NaN, or `N · floor > 1` (checked in
+    /// `f64` for both float types, as `floor ≤ 1/N` and `N · floor ≤ 1`; exact
+    /// for every `f32` floor).
     InvalidFloor,
     /// The warm-up sample count was below 2 or above 65 535.
     InvalidWarmup,

@@ -1,6 +1,7 @@
 //! The estimators of SPEC §4 and their error bars.
 
 use crate::accumulator::RunningMoments;
+use crate::density::weighted_ratio;
 use crate::error::Error;
 use crate::float::Float;
 use crate::sample::{bounded, check, CheckedSample};
@@ -43,15 +44,7 @@ pub fn one_sample_balance<const N: usize, F: Float>(
     pdfs: &[F; N],
 ) -> Result<F, Error> {
     check(technique, f, pdfs)?;
-    ratio_to_density(f, mixture.density(pdfs))
-}
-
-/// `f / q` for a checked sample at mixture density `q = q_α(x)`.
-pub(crate) fn ratio_to_density<F: Float>(f: F, q: F) -> Result<F, Error> {
-    if q == F::ZERO {
-        return Err(Error::ZeroMixtureDensity);
-    }
-    bounded(f / q)
+    Ok(weighted_ratio(f, mixture.as_array(), pdfs)?.ratio)
 }
 
 /// One batch of the multi-sample model: `N_i` samples planned for each
@@ -140,14 +133,12 @@ impl<const N: usize, F: Float> Batch<N, F> {
         if self.recorded(technique) >= u64::from(planned) {
             return Err(Error::BatchFull { technique });
         }
-        let weighted = self
-            .planned
-            .iter()
-            .zip(pdfs)
-            .fold(F::ZERO, |s, (&n, &p)| s + F::from_u32(n) * p);
-        // `N_i p_i > 0` is part of `weighted`, so it is positive; the ratio is
-        // scaled by `N_i` so the balance estimate is a sum of per-technique means.
-        let balance_term = bounded(F::from_u32(planned) * (f / weighted))?;
+        // `f / Σ_k N_k p_k`, rescaled where the sum over- or underflows (large
+        // counts times large pdfs); `N_i p_i > 0` is one of its terms, so it is
+        // positive. The ratio is scaled by `N_i` so the balance estimate is a
+        // sum of per-technique means.
+        let counts = self.planned.map(F::from_u32);
+        let balance_term = bounded(F::from_u32(planned) * weighted_ratio(f, &counts, pdfs)?.ratio)?;
         let (Some(b), Some(e)) = (self.balance.get(technique), self.equal_weights.get(technique)) else {
             return Err(Error::TechniqueOutOfRange { technique, count: N });
         };

@@ -62,6 +62,8 @@ pub trait Float:
     const NO_COUNT: Self::Count;
     /// The smallest positive (subnormal) value.
     const MIN_SUBNORMAL: Self;
+    /// The smallest positive normal value.
+    const MIN_POSITIVE: Self;
 
     /// What a [`crate::RunningMoments`] keeps beyond its mean and sum of
     /// squared deviations: nothing (`()`) for `f64`; for `f32`, the rounding
@@ -106,6 +108,16 @@ pub trait Float:
     fn from_f64(x: f64) -> Self;
     /// `self as u32`: truncated, saturating, NaN to 0.
     fn to_u32(self) -> u32;
+    /// `self as f64` (exact for both types).
+    fn to_f64(self) -> f64;
+    /// `self · 2^exponent`, exact unless the result overflows or is subnormal
+    /// ([`libm::scalbn`], [`libm::scalbnf`]).
+    #[doc(hidden)]
+    fn scale_by_power_of_two(self, exponent: i32) -> Self;
+    /// The binary exponent `⌊log2 |self|⌋` of a finite non-zero value, subnormals
+    /// included ([`libm::ilogb`], [`libm::ilogbf`]).
+    #[doc(hidden)]
+    fn binary_exponent(self) -> i32;
     /// `u ∈ [0, 1)` from the top bits of `bits`: `(bits >> 11) / 2^53` for
     /// `f64` (as [`crate::unit_interval`]), `(bits >> 40) / 2^24` for `f32`.
     fn unit_interval(bits: u64) -> Self;
@@ -123,6 +135,7 @@ impl Float for f64 {
     const MAX_ABS: Self = 3.351_951_982_485_649_3e153;
     const NO_COUNT: u64 = 0;
     const MIN_SUBNORMAL: Self = f64::from_bits(1);
+    const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
 
     fn welford(mean: Self, sum_sq_dev: Self, (): (), x: Self, n: Self) -> (Self, Self, ()) {
         let delta = x - mean;
@@ -169,6 +182,15 @@ impl Float for f64 {
     fn to_u32(self) -> u32 {
         self as u32
     }
+    fn to_f64(self) -> f64 {
+        self
+    }
+    fn scale_by_power_of_two(self, exponent: i32) -> Self {
+        libm::scalbn(self, exponent)
+    }
+    fn binary_exponent(self) -> i32 {
+        libm::ilogb(self)
+    }
     fn unit_interval(bits: u64) -> Self {
         const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
         (bits >> 11) as f64 * SCALE
@@ -188,6 +210,7 @@ impl Float for f32 {
     const MAX_ABS: Self = 4.611_686e18;
     const NO_COUNT: u32 = 0;
     const MIN_SUBNORMAL: Self = f32::from_bits(1);
+    const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
 
     fn welford(
         mean: Self,
@@ -244,6 +267,15 @@ impl Float for f32 {
     }
     fn to_u32(self) -> u32 {
         self as u32
+    }
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    fn scale_by_power_of_two(self, exponent: i32) -> Self {
+        libm::scalbnf(self, exponent)
+    }
+    fn binary_exponent(self) -> i32 {
+        libm::ilogbf(self)
     }
     fn unit_interval(bits: u64) -> Self {
         const SCALE: f32 = 1.0 / (1u32 << 24) as f32;

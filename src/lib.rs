@@ -74,6 +74,7 @@ mod accumulator;
 mod allocator;
 mod budget;
 mod config;
+mod density;
 mod error;
 mod estimators;
 mod float;

@@ -27,6 +27,7 @@
 //!   (1 − N floor)·ŵ`, and `ŵ` takes the multiplicative step. A technique whose
 //!   `ŵ_i` reaches zero stays there (its `α_i` stays at the floor).
 
+use crate::density::WeightedRatio;
 use crate::error::Error;
 use crate::float::Float;
 use crate::mixture::{normalise, Mixture};
@@ -90,11 +91,24 @@ pub fn optimal_step<const N: usize, F: Float>(
     if !mu.is_finite() {
         return Err(Error::InvalidMoments { technique: 0 });
     }
-    // Scale G and μ² by their maximum: the step is invariant to scaling f, and
-    // the scaled values cannot overflow in the products below.
+    if gradient.iter().all(|&g| g == F::ZERO) {
+        return Err(Error::NoInformation);
+    }
+    // The step is invariant to scaling f (μ by s, G by s²). Where μ² would
+    // overflow, μ is first brought to [1, 2) and G scaled alike, by powers of
+    // two (exact); G may then lose only what is negligible beside μ².
+    let (mu, gradient) = if (mu * mu).is_finite() {
+        (mu, *gradient)
+    } else {
+        let shift = mu.binary_exponent().saturating_neg();
+        let down = |g: F| g.scale_by_power_of_two(shift).scale_by_power_of_two(shift);
+        (mu.scale_by_power_of_two(shift), gradient.map(down))
+    };
+    // Scale G and μ² by their maximum: the scaled values cannot overflow in
+    // the products below.
     let mu_sq = mu * mu;
     let scale = gradient.iter().fold(mu_sq, |m, &g| m.max(g));
-    if scale <= F::ZERO || !scale.is_finite() {
+    if scale <= F::ZERO {
         return Err(Error::NoInformation);
     }
     let g = gradient.map(|g| g / scale);
@@ -132,8 +146,10 @@ pub fn optimal_step<const N: usize, F: Float>(
 }
 
 /// The running means of the gradient terms `(f/q)² p_i / q` over the `count`
-/// samples recorded since the last update of `α`, with one more sample of
-/// contribution `ratio = f/q` added; [`Error::Overflow`] if a term is not finite.
+/// samples recorded since the last update of `α`, with one more sample added
+/// (its `f/q` and `q` in `density`). Every term is finite and non-negative (a
+/// term beyond the float range is saturated at [`Float::MAX`]), and so is every
+/// mean, so no sample that the estimate accepts is refused here.
 ///
 /// The count saturates at `u16::MAX`; past it the means become exponential
 /// moving averages with weight `1/65535`, which keeps the state small and only
@@ -141,22 +157,17 @@ pub fn optimal_step<const N: usize, F: Float>(
 pub(crate) fn push_gradient<const N: usize, F: Float>(
     means: &[F; N],
     count: u16,
-    ratio: F,
-    q: F,
+    density: &WeightedRatio<F>,
     pdfs: &[F; N],
-) -> Result<([F; N], u16), Error> {
+) -> ([F; N], u16) {
     let count = count.saturating_add(1);
     let weight = F::ONE / F::from_u32(u32::from(count));
-    let scaled = ratio * ratio / q;
     let mut next = *means;
     for (m, &p) in next.iter_mut().zip(pdfs) {
-        let term = scaled * p;
-        if !term.is_finite() {
-            return Err(Error::Overflow);
-        }
-        *m = *m + (term - *m) * weight;
+        // Both in [0, MAX]: their difference, scaled by a weight ≤ 1, stays finite.
+        *m = *m + (density.gradient_term(p) - *m) * weight;
     }
-    Ok((next, count))
+    (next, count)
 }
 
 /// Two gradient windows combined, weighted by their counts (the combined

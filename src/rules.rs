@@ -22,8 +22,17 @@ use crate::moments::TechniqueMoments;
 ///   hold in general.
 /// * None of the rules is the optimum mixture.
 /// * [`Rule::InverseVariance`] assumes every technique is unbiased (covers the
-///   support of `f`); [`Rule::SigmaEq`], [`Rule::MEq`] and
-///   [`Rule::InverseSecondMoment`] do not.
+///   support of `f`); [`Rule::SigmaEq`] and [`Rule::MEq`] do not.
+/// * [`Rule::InverseSecondMoment`] is defined for biased techniques (it never
+///   uses `μ_i = μ`), but it judges a technique only on its own support. For a
+///   technique that covers the support of `f`, Cauchy–Schwarz gives
+///   `m²_i ≥ μ²`; a biased one only has `m²_i ≥ μ_i²`, and the less of `f` it
+///   sees, the smaller its `m²_i` and the larger its weight. A technique with
+///   `p_i = 0` wherever `f ≠ 0` has `m²_i = 0` (and `v_i = 0`): under `1/m²` and
+///   `1/v` it takes all the mass above the floor, and the rest of `f` is left to
+///   the floor. So `1/m²` is sound when every technique covers the support of
+///   `f`, and otherwise only as far as the floor protects the part a favoured
+///   technique misses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Rule {
     /// `w_i = 1`.
@@ -35,7 +44,8 @@ pub enum Rule {
     SigmaEq,
     /// `w_i = M_i,eq / √c_i` (paper §5, eqs. 43, 50–52).
     MEq,
-    /// `w_i = 1 / (c_i m²_i)` (paper §6); sound for biased techniques too.
+    /// `w_i = 1 / (c_i m²_i)` (paper §6). Defined for biased techniques, but
+    /// it favours a technique for the part of `f` it misses (see [`Rule`]).
     InverseSecondMoment,
     /// The fixed point of paper eq. 49 (Theorem 3),
     /// `α_i ∝ M_i,eq / √(c_i V + C_T μ²)` with `C_T = Σ α_k c_k`,

@@ -372,13 +372,14 @@ fn invalid_floors_are_invalid_floor() {
 }
 
 #[test]
-fn warmup_below_two_is_invalid_warmup() {
-    for bad in [0, 1] {
+fn warmup_out_of_range_is_invalid_warmup() {
+    for bad in [0, 1, 65_536, u64::MAX] {
         let config = Config::<3>::new(Rule::MEq).warmup(bad);
         assert_eq!(config.validate(), Err(Error::InvalidWarmup));
         assert_eq!(SampleAllocator::new(config).err(), Some(Error::InvalidWarmup));
     }
     assert_eq!(Config::<3>::new(Rule::MEq).warmup(2).validate(), Ok(()));
+    assert_eq!(Config::<3>::new(Rule::MEq).warmup(65_535).validate(), Ok(()));
 }
 
 #[test]
@@ -768,6 +769,38 @@ fn zero_integrand_under_inverse_rules_is_an_infinite_weight_for_all() {
             Mixture::<3>::equal().with_floor(0.1 / 3.0).unwrap().as_array()
         );
     }
+}
+
+/// `f = 1[x < ½]` on `[0, 1]` with `p_1 = 1` and `p_2 = 2·1[x ≥ ½]`: technique 2
+/// never sees `f ≠ 0`, so `v_2 = m²_2 = 0`, and 1/v and 1/m² give it an
+/// infinite weight: α settles at (floor, 1 − floor), leaving the whole of `f`
+/// to the floor's share of technique 1. MEq, which weighs `M_eq` (zero for
+/// technique 2), does the opposite. What the docs of
+/// `Rule::InverseSecondMoment` say about biased techniques.
+#[test]
+fn inverse_rules_favour_a_technique_that_misses_the_support_of_f() {
+    use rand_core::{Rng, SeedableRng};
+    let floor = 0.05;
+    let run = |rule: Rule| {
+        let mut mis = SampleAllocator::<2>::new(Config::new(rule).floor(floor)).unwrap();
+        let mut rng = rand_xorshift::XorShiftRng::seed_from_u64(11);
+        for step in 1..=4096 {
+            let i = mis.select_rng(&mut rng);
+            let u = misalloc::unit_interval(rng.next_u64());
+            let x = if i == 0 { u } else { 0.5 + 0.5 * u };
+            let f = if x < 0.5 { 1.0 } else { 0.0 };
+            let p2 = if x >= 0.5 { 2.0 } else { 0.0 };
+            mis.record(i, f, &[1.0, p2]).unwrap();
+            if step % 256 == 0 {
+                mis.update();
+            }
+        }
+        *mis.alpha()
+    };
+    for rule in [Rule::InverseVariance, Rule::InverseSecondMoment] {
+        assert_eq!(run(rule), [floor, floor + (1.0 - 2.0 * floor)], "{rule:?}");
+    }
+    assert_eq!(run(Rule::MEq), [floor + (1.0 - 2.0 * floor), floor]);
 }
 
 #[test]
