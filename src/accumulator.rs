@@ -164,7 +164,7 @@ impl<F: Float> RunningMoments<F> {
 pub const MAX_ABS: f64 = <f64 as Float>::MAX_ABS;
 
 /// The two streams one technique learns from, over the samples it drew itself:
-/// `F = f(x) / Σ_k p_k(x)` and `G = f(x) / p_i(x)` (SPEC §2).
+/// `F = f(x) / Σ_k p_k(x)` and `G = f(x) / p_i(x)` ([mathematics §2](crate::mathematics)).
 ///
 /// Both streams see the same samples, so they share one count.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

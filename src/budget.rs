@@ -1,4 +1,4 @@
-//! Fixed budgets for the multi-sample model: integer counts from a mixture (SPEC §5).
+//! Fixed budgets for the multi-sample model: integer counts from a mixture ([mathematics §5](crate::mathematics)).
 
 use crate::error::Error;
 use crate::float::Float;

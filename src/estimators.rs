@@ -1,4 +1,4 @@
-//! The estimators of SPEC §4 and their error bars.
+//! The estimators ([mathematics §4](crate::mathematics)) and their error bars.
 
 use crate::accumulator::RunningMoments;
 use crate::density::weighted_ratio;

@@ -24,7 +24,8 @@
 //!
 //! The mathematics follows Sbert, Havran, Szirmay-Kalos & Elvira, "Multiple
 //! importance sampling revisited: breaking the bounds", EURASIP J. Adv. Signal
-//! Process. 2018:15. What is proven and what is heuristic is stated at [`Rule`].
+//! Process. 2018:15. The formulas, what is proven and what is heuristic, and
+//! where the paper's printed tables are wrong: [`mathematics`].
 //!
 //! ## Example
 //!
@@ -78,6 +79,8 @@ mod density;
 mod error;
 mod estimators;
 mod float;
+#[doc = include_str!("mathematics.md")]
+pub mod mathematics {}
 mod mixture;
 mod moments;
 mod optimal;

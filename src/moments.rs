@@ -1,4 +1,4 @@
-//! The per-technique quantities every rule is a function of (SPEC §2).
+//! The per-technique quantities every rule is a function of ([mathematics §2](crate::mathematics)).
 
 /// The moments of one technique, exact (from quadrature) or estimated (from
 /// [`crate::TechniqueAccumulator::moments`]).

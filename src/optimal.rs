@@ -1,31 +1,8 @@
 //! [`crate::Rule::Optimal`]: the one-sample mixture of minimum variance (or of
 //! minimum cost × variance), approached online by multiplicative steps.
 //!
-//! For the one-sample balance heuristic `V1(α) = J(α) − μ²` with
-//! `J(α) = ∫ f²/q_α`, which is convex on the simplex, with gradient
-//! `∂J/∂α_i = −G_i`, `G_i = ∫ f² p_i / q_α²`. Each sample `x ~ q_α` gives the
-//! unbiased terms `(f/q_α)² p_i(x) / q_α(x)` of every `G_i`, so a state that
-//! sums them over the samples drawn since its last update knows the gradient at
-//! its current `α` — with `N` numbers and a count, no reservoir of samples.
-//!
-//! An update is one multiplicative step `α_i ← α_i r_i^2 / Σ_k α_k r_k^2` with
-//! `r_i = G_i C_T / (c_i V + C_T μ²)`, `C_T = Σ α_k c_k`, `V = J − μ²`:
-//! `r_i = 1` for every `α_i > 0` is the Karush–Kuhn–Tucker condition of the
-//! minimum of `C_T · V1`, and with equal costs `r_i = G_i / J`, the condition of
-//! the minimum of `V1`. What is proven and what is not:
-//!
-//! * With exponent 1 and equal costs the step is the minimum-variance
-//!   population Monte Carlo update of Douc, Guillin, Marin & Robert (2007),
-//!   "Minimum variance importance sampling via population Monte Carlo", ESAIM
-//!   P&S 11, which decreases `J` at every step with exact `G`. Proven there.
-//! * The exponent 2 (a longer step in the same mirror-descent direction, cf.
-//!   Ryu & Boyd 2014 on stochastic convex programming for adaptive importance
-//!   sampling), the ratio clip to `[1/4, 4]` and the cost-aware ratio are
-//!   heuristics chosen by measurement on SPEC's examples (`BENCHMARKS.md`); with
-//!   estimated `G` no step is guaranteed to decrease the variance.
-//! * The floor is kept by stepping in the floor's coordinates: `α = floor +
-//!   (1 − N floor)·ŵ`, and `ŵ` takes the multiplicative step. A technique whose
-//!   `ŵ_i` reaches zero stays there (its `α_i` stays at the floor).
+//! The mathematics, and what is proven and what is heuristic:
+//! [mathematics §7](crate::mathematics).
 
 use crate::density::WeightedRatio;
 use crate::error::Error;
@@ -43,6 +20,9 @@ pub const OPTIMAL_RATIO_CLIP: f64 = 4.0;
 /// `current` (a mean, not a sum), the estimate `mu` of `μ = ∫ f`, the costs and
 /// the floor. With equal costs it steps towards the minimum of the one-sample
 /// variance, otherwise towards the minimum of `(Σ α_i c_i) · V1`.
+///
+/// The step, its justification and which parts of it are heuristic:
+/// [mathematics §7](crate::mathematics).
 ///
 /// Errors: [`Error::InvalidFloor`], [`Error::InvalidCost`] as for
 /// [`crate::allocate`]; [`Error::InvalidMoments`] for a NaN, negative or

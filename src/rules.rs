@@ -1,4 +1,4 @@
-//! The allocation rules of SPEC §3 as pure functions: moments and costs in, `α` out.
+//! The allocation rules ([mathematics §3](crate::mathematics)) as pure functions: moments and costs in, `α` out.
 
 use crate::error::Error;
 use crate::float::Float;
@@ -94,7 +94,7 @@ impl Rule {
     };
 }
 
-/// The iteration cap of [`Rule::MEqEfficient`]. On SPEC Example 1 the iteration
+/// The iteration cap of [`Rule::MEqEfficient`]. On reference Example 1 ([mathematics §6](crate::mathematics)) the iteration
 /// stops changing after about 20 steps; the cap bounds the time of every update.
 pub const MEQ_EFFICIENT_ITERATIONS: usize = 64;
 

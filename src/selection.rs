@@ -1,4 +1,4 @@
-//! One-sample selection: which technique draws the next sample (SPEC §5).
+//! One-sample selection: which technique draws the next sample ([mathematics §5](crate::mathematics)).
 
 use crate::float::Float;
 use crate::mixture::Mixture;

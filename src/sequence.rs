@@ -1,4 +1,4 @@
-//! A deterministic technique sequence that needs no random numbers (SPEC §5).
+//! A deterministic technique sequence that needs no random numbers ([mathematics §5](crate::mathematics)).
 
 use crate::float::Float;
 use crate::mixture::Mixture;
