@@ -4,7 +4,7 @@
 use crate::accumulator::{RunningMoments, TechniqueAccumulator};
 use crate::budget::{cost_budget, sample_budget};
 use crate::config::Config;
-use crate::density::{weighted_ratio, WeightedRatio};
+use crate::density::{weighted_density, weighted_ratio};
 use crate::error::Error;
 use crate::estimators::{Batch, Estimate};
 use crate::float::Float;
@@ -14,6 +14,10 @@ use crate::optimal::{merge_gradient, optimal_step, push_gradient};
 use crate::rules::{allocate, Rule};
 use crate::sample::{check, CheckedSample};
 use crate::selection::{select, select_rng};
+
+/// A staged gradient window of [`Rule::Optimal`] (its means and count), or
+/// `None` where there is nothing to commit.
+type Window<const N: usize, F> = Option<([F; N], u16)>;
 
 /// What [`SampleAllocator::update`] did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -151,13 +155,16 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<F, Error> {
         let sample = check(technique, f, pdfs)?;
         let learned = self.learned(&sample)?;
-        let density = weighted_ratio(f, self.mixture.as_array(), pdfs)?;
-        let one_sample = self.one_sample.pushed(density.ratio)?;
-        let window = self.window_with(&density, pdfs);
+        let (ratio, window) = if self.config.get_rule() == Rule::Optimal {
+            self.optimal_record(f, pdfs)?
+        } else {
+            (weighted_ratio(f, self.mixture.as_array(), pdfs)?, None)
+        };
+        let one_sample = self.one_sample.pushed(ratio)?;
         self.commit(learned);
         self.one_sample = one_sample;
         self.commit_window(window);
-        Ok(density.ratio)
+        Ok(ratio)
     }
 
     /// Learns from a sample without adding it to the one-sample estimate: for
@@ -205,24 +212,33 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// `None` under every other rule (nothing to stage or copy on their hot
     /// path), or where `q_α(x) = 0` or `f/q_α` is beyond the float range (the
     /// sample then carries no usable gradient term; it is still learned from).
-    fn windowed(&self, f: F, pdfs: &[F; N]) -> Option<([F; N], u16)> {
+    #[inline]
+    fn windowed(&self, f: F, pdfs: &[F; N]) -> Window<N, F> {
         if self.config.get_rule() != Rule::Optimal {
             return None;
         }
-        let density = weighted_ratio(f, self.mixture.as_array(), pdfs).ok()?;
-        self.window_with(&density, pdfs)
+        self.gradient_window_with(f, pdfs)
     }
 
-    /// [`SampleAllocator::windowed`] for a sample whose `f/q_α` the caller has
-    /// already computed.
-    fn window_with(&self, density: &WeightedRatio<F>, pdfs: &[F; N]) -> Option<([F; N], u16)> {
-        if self.config.get_rule() != Rule::Optimal {
-            return None;
-        }
-        Some(push_gradient(&self.gradient, self.gradient_count, density, pdfs))
+    /// `f/q_α` and the gradient window with the sample added, for `record`
+    /// under [`Rule::Optimal`]: one weighted sum serves both. Out of line, so
+    /// that the other rules' `record` carries none of its code.
+    #[inline(never)]
+    fn optimal_record(&self, f: F, pdfs: &[F; N]) -> Result<(F, Window<N, F>), Error> {
+        let density = weighted_density(f, self.mixture.as_array(), pdfs)?;
+        let window = push_gradient(&self.gradient, self.gradient_count, &density, pdfs);
+        Ok((density.ratio, Some(window)))
     }
 
-    fn commit_window(&mut self, window: Option<([F; N], u16)>) {
+    /// The window part of [`SampleAllocator::windowed`], out of line so that
+    /// the other rules' `learn` carries none of its code.
+    #[inline(never)]
+    fn gradient_window_with(&self, f: F, pdfs: &[F; N]) -> Window<N, F> {
+        let density = weighted_density(f, self.mixture.as_array(), pdfs).ok()?;
+        Some(push_gradient(&self.gradient, self.gradient_count, &density, pdfs))
+    }
+
+    fn commit_window(&mut self, window: Window<N, F>) {
         if let Some((gradient, count)) = window {
             self.gradient = gradient;
             self.gradient_count = count;

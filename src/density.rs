@@ -41,64 +41,114 @@ impl<F: Float> WeightedRatio<F> {
         }
     }
 
-    /// The gradient term `(f/q)² · p / q` of [`crate::Rule::Optimal`] for a pdf
-    /// value `p ≥ 0`, where `q` is the weighted sum. Formed as `ratio² / q · p`
-    /// where that is finite; a term beyond the float range (a tiny `q` with a
-    /// ratio near its limit) is saturated at [`Float::MAX`], so the sample stays
-    /// valid and the window stays finite (the step uses only ratios of the terms).
-    pub fn gradient_term(&self, p: F) -> F {
-        if self.ratio == F::ZERO || p == F::ZERO {
-            return F::ZERO;
-        }
-        let square = self.ratio * self.ratio;
+    /// The gradient terms `(f/q)² · p_i / q` of [`crate::Rule::Optimal`] for
+    /// every pdf value `p_i ≥ 0`, where `q` is the weighted sum. Formed as
+    /// `(ratio² / q) · p_i` where that is finite; a term beyond the float range
+    /// (a tiny `q` with a ratio near its limit) is saturated at [`Float::MAX`],
+    /// so the sample stays valid and the window finite (the step uses only
+    /// ratios of the terms).
+    pub fn gradient_terms<const N: usize>(&self, pdfs: &[F; N]) -> [F; N] {
         if self.shift == 0 {
-            let term = square / self.scaled_sum * p;
-            if term.is_finite() {
-                return term;
+            let scaled = self.ratio * self.ratio / self.scaled_sum;
+            let terms = pdfs.map(|p| scaled * p);
+            if terms.iter().all(|t| t.is_finite()) {
+                return terms;
             }
         }
-        let term = square * self.pdf_share(p);
-        if term.is_finite() {
-            term
-        } else {
-            F::MAX
-        }
+        self.saturated_gradient_terms(pdfs)
+    }
+
+    /// [`WeightedRatio::gradient_terms`] where `ratio² / q` is beyond the float
+    /// range or the sum was rescaled: `ratio² · (p_i / q)`, saturated.
+    #[cold]
+    #[inline(never)]
+    fn saturated_gradient_terms<const N: usize>(&self, pdfs: &[F; N]) -> [F; N] {
+        let square = self.ratio * self.ratio;
+        pdfs.map(|p| {
+            if square == F::ZERO || p == F::ZERO {
+                return F::ZERO;
+            }
+            let term = square * self.pdf_share(p);
+            if term.is_finite() {
+                term
+            } else {
+                F::MAX
+            }
+        })
     }
 }
 
-/// `f / Σ_k w_k p_k` for weights and pdfs that are finite and non-negative (a
-/// checked sample; `f` finite).
+/// `f / Σ_k w_k p_k` and the scaled sum, for weights and pdfs that are finite
+/// and non-negative (a checked sample; `f` finite).
 ///
 /// [`Error::ZeroMixtureDensity`] when no technique has both `w_k > 0` and
 /// `p_k > 0`; [`Error::Overflow`] when the ratio exceeds [`Float::MAX_ABS`] in
 /// magnitude. Time linear in `N`.
-pub(crate) fn weighted_ratio<const N: usize, F: Float>(
+#[inline]
+pub(crate) fn weighted_density<const N: usize, F: Float>(
     f: F,
     weights: &[F; N],
     pdfs: &[F; N],
 ) -> Result<WeightedRatio<F>, Error> {
     let sum = weights.iter().zip(pdfs).fold(F::ZERO, |s, (&w, &p)| s + w * p);
-    if sum >= F::MIN_POSITIVE && sum.is_finite() {
+    if sum >= F::MIN_POSITIVE && sum <= F::MAX {
         return Ok(WeightedRatio {
             ratio: bounded(f / sum)?,
             scaled_sum: sum,
             shift: 0,
         });
     }
+    rescaled(f, weights, pdfs)
+}
+
+/// The ratio of [`weighted_density`] alone: what the estimators need, without
+/// the scaled sum. The rare path returns a bare float (NaN for "no positive
+/// term"), so the common path pays only a comparison for it.
+#[inline]
+pub(crate) fn weighted_ratio<const N: usize, F: Float>(f: F, weights: &[F; N], pdfs: &[F; N]) -> Result<F, Error> {
+    let sum = weights.iter().zip(pdfs).fold(F::ZERO, |s, (&w, &p)| s + w * p);
+    let ratio = if sum >= F::MIN_POSITIVE && sum <= F::MAX {
+        f / sum
+    } else {
+        rescaled_ratio(f, weights, pdfs)
+    };
+    if ratio.is_nan() {
+        return Err(Error::ZeroMixtureDensity);
+    }
+    bounded(ratio)
+}
+
+/// [`rescaled`]'s ratio, NaN where no technique has `w_k > 0` and `p_k > 0`
+/// and `+∞` where the ratio is beyond [`Float::MAX_ABS`].
+#[cold]
+#[inline(never)]
+fn rescaled_ratio<const N: usize, F: Float>(f: F, weights: &[F; N], pdfs: &[F; N]) -> F {
+    match rescaled(f, weights, pdfs) {
+        Ok(r) => r.ratio,
+        Err(Error::ZeroMixtureDensity) => F::NAN,
+        Err(_) => F::INFINITY,
+    }
+}
+
+/// [`weighted_density`] where the sum as written is not a normal float: each
+/// term rebuilt from its operands' mantissas and exponents, relative to the
+/// largest. Kept out of line: the common path stays as short as a plain quotient.
+#[cold]
+#[inline(never)]
+fn rescaled<const N: usize, F: Float>(f: F, weights: &[F; N], pdfs: &[F; N]) -> Result<WeightedRatio<F>, Error> {
     // The largest exponent of a term, from the operands' exponents (no product).
-    let exponent_of = |w: F, p: F| w.binary_exponent().saturating_add(p.binary_exponent());
     let top = weights
         .iter()
         .zip(pdfs)
         .filter(|&(&w, &p)| w > F::ZERO && p > F::ZERO)
-        .map(|(&w, &p)| exponent_of(w, p))
+        .map(|(&w, &p)| w.binary_exponent().saturating_add(p.binary_exponent()))
         .max()
         .ok_or(Error::ZeroMixtureDensity)?;
     let scaled_sum = weights.iter().zip(pdfs).fold(F::ZERO, |s, (&w, &p)| {
         if w > F::ZERO && p > F::ZERO {
             let (ew, ep) = (w.binary_exponent(), p.binary_exponent());
-            // Mantissas in [1, 2): their product is in [1, 4) and exact to rounding;
-            // the term is at most 4 after the shift.
+            // Mantissas in [1, 2): their product is in [1, 4) and exact to
+            // rounding; the term is at most 4 after the shift.
             let mantissas = w.scale_by_power_of_two(ew.saturating_neg()) * p.scale_by_power_of_two(ep.saturating_neg());
             s + mantissas.scale_by_power_of_two(ew.saturating_add(ep).saturating_sub(top))
         } else {
@@ -117,12 +167,12 @@ pub(crate) fn weighted_ratio<const N: usize, F: Float>(
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
-    use super::weighted_ratio;
+    use super::{weighted_density, weighted_ratio};
     use crate::error::Error;
 
     #[test]
     fn common_path_is_the_plain_quotient() {
-        let r = weighted_ratio(3.0, &[0.25, 0.75], &[1.0, 2.0]).unwrap();
+        let r = weighted_density(3.0, &[0.25, 0.75], &[1.0, 2.0]).unwrap();
         assert_eq!(r.ratio, 3.0 / (0.25 * 1.0 + 0.75 * 2.0));
         assert_eq!(r.pdf_share(2.0), 2.0 / 1.75);
     }
@@ -130,18 +180,18 @@ mod tests {
     #[test]
     fn underflowing_sum_is_rescaled() {
         let tiny = f64::from_bits(1);
-        let r = weighted_ratio(tiny, &[0.5, 0.5], &[tiny, tiny]).unwrap();
+        let r = weighted_density(tiny, &[0.5, 0.5], &[tiny, tiny]).unwrap();
         assert_eq!(r.ratio, 1.0);
         assert_eq!(r.pdf_share(tiny), 1.0);
-        let r = weighted_ratio(0.0f32, &[0.5, 0.5], &[f32::from_bits(1); 2]).unwrap();
+        let r = weighted_density(0.0f32, &[0.5, 0.5], &[f32::from_bits(1); 2]).unwrap();
         assert_eq!(r.ratio, 0.0);
     }
 
     #[test]
     fn overflowing_sum_is_rescaled() {
-        let r = weighted_ratio(1e306, &[10_000.0, 1.0], &[1e305, 1e305]).unwrap();
+        let r = weighted_density(1e306, &[10_000.0, 1.0], &[1e305, 1e305]).unwrap();
         assert!((r.ratio - 10.0_f64 / 10_001.0).abs() <= 4.0 * f64::EPSILON * r.ratio);
-        let r = weighted_ratio(1e36f32, &[10_000.0, 1.0], &[1e35, 1e35]).unwrap();
+        let r = weighted_density(1e36f32, &[10_000.0, 1.0], &[1e35, 1e35]).unwrap();
         assert!((r.ratio - 10.0_f32 / 10_001.0).abs() <= 4.0 * f32::EPSILON * r.ratio);
     }
 

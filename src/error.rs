@@ -49,9 +49,9 @@ pub enum Error {
         /// The technique whose cost it was.
         technique: usize,
     },
-    /// The defensive floor was negative, NaN, or `N · floor > 1` (checked in
-    /// `f64` for both float types, as `floor ≤ 1/N` and `N · floor ≤ 1`; exact
-    /// for every `f32` floor).
+    /// The defensive floor was negative, NaN, or `N · floor > 1` (for `f64`
+    /// checked as `floor ≤ 1/N` and `N · floor ≤ 1` in rounded arithmetic; for
+    /// `f32` exactly).
     InvalidFloor,
     /// The warm-up sample count was below 2 or above 65 535.
     InvalidWarmup,

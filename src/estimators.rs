@@ -44,7 +44,7 @@ pub fn one_sample_balance<const N: usize, F: Float>(
     pdfs: &[F; N],
 ) -> Result<F, Error> {
     check(technique, f, pdfs)?;
-    Ok(weighted_ratio(f, mixture.as_array(), pdfs)?.ratio)
+    weighted_ratio(f, mixture.as_array(), pdfs)
 }
 
 /// One batch of the multi-sample model: `N_i` samples planned for each
@@ -138,7 +138,7 @@ impl<const N: usize, F: Float> Batch<N, F> {
         // positive. The ratio is scaled by `N_i` so the balance estimate is a
         // sum of per-technique means.
         let counts = self.planned.map(F::from_u32);
-        let balance_term = bounded(F::from_u32(planned) * weighted_ratio(f, &counts, pdfs)?.ratio)?;
+        let balance_term = bounded(F::from_u32(planned) * weighted_ratio(f, &counts, pdfs)?)?;
         let (Some(b), Some(e)) = (self.balance.get(technique), self.equal_weights.get(technique)) else {
             return Err(Error::TechniqueOutOfRange { technique, count: N });
         };

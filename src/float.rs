@@ -54,6 +54,9 @@ pub trait Float:
     const INFINITY: Self;
     /// The largest finite value.
     const MAX: Self;
+    /// A quiet NaN.
+    #[doc(hidden)]
+    const NAN: Self;
     /// The largest magnitude a streamed value may have: `2^510` for `f64`,
     /// `2^62` for `f32`, so that its square (and the square of a difference of
     /// two such values) stays far below [`Float::MAX`].
@@ -118,6 +121,12 @@ pub trait Float:
     /// included ([`libm::ilogb`], [`libm::ilogbf`]).
     #[doc(hidden)]
     fn binary_exponent(self) -> i32;
+    /// Whether `0 ≤ self` and `count · self ≤ 1`: for `f64` as `self ≤ 1/count`
+    /// and `count · self ≤ 1` in rounded `f64` arithmetic; for `f32` exactly,
+    /// in integer arithmetic (which is what that `f64` check gives for an
+    /// `f32` value, without linking `f64` arithmetic into `f32` firmware).
+    #[doc(hidden)]
+    fn is_share_of(self, count: usize) -> bool;
     /// `u ∈ [0, 1)` from the top bits of `bits`: `(bits >> 11) / 2^53` for
     /// `f64` (as [`crate::unit_interval`]), `(bits >> 40) / 2^24` for `f32`.
     fn unit_interval(bits: u64) -> Self;
@@ -131,6 +140,7 @@ impl Float for f64 {
     const ONE: Self = 1.0;
     const INFINITY: Self = f64::INFINITY;
     const MAX: Self = f64::MAX;
+    const NAN: Self = f64::NAN;
     /// `2^510`.
     const MAX_ABS: Self = 3.351_951_982_485_649_3e153;
     const NO_COUNT: u64 = 0;
@@ -191,6 +201,10 @@ impl Float for f64 {
     fn binary_exponent(self) -> i32 {
         libm::ilogb(self)
     }
+    fn is_share_of(self, count: usize) -> bool {
+        let n = count as f64;
+        self >= 0.0 && self <= 1.0 / n && n * self <= 1.0
+    }
     fn unit_interval(bits: u64) -> Self {
         const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
         (bits >> 11) as f64 * SCALE
@@ -206,6 +220,7 @@ impl Float for f32 {
     const ONE: Self = 1.0;
     const INFINITY: Self = f32::INFINITY;
     const MAX: Self = f32::MAX;
+    const NAN: Self = f32::NAN;
     /// `2^62`.
     const MAX_ABS: Self = 4.611_686e18;
     const NO_COUNT: u32 = 0;
@@ -277,6 +292,31 @@ impl Float for f32 {
     fn binary_exponent(self) -> i32 {
         libm::ilogbf(self)
     }
+    fn is_share_of(self, count: usize) -> bool {
+        if self == 0.0 {
+            return true; // also -0.0
+        }
+        if !(self > 0.0 && self.is_finite()) {
+            return false;
+        }
+        // self = mantissa · 2^-shift exactly; count · self ≤ 1 ⇔ count · mantissa ≤ 2^shift.
+        let bits = self.to_bits();
+        let (biased, fraction) = (bits >> 23, bits & 0x007f_ffff);
+        let (mantissa, shift) = if biased == 0 {
+            (fraction, 149)
+        } else {
+            (fraction | 0x0080_0000, 150_u32.saturating_sub(biased))
+        };
+        // A normal value with biased exponent ≥ 150 is at least 2^23 > 1.
+        if shift == 0 {
+            return false;
+        }
+        let product = (count as u128).saturating_mul(u128::from(mantissa));
+        match 1u128.checked_shl(shift) {
+            Some(limit) => product <= limit,
+            None => true, // 2^shift ≥ 2^128 > count · mantissa (below 2^88)
+        }
+    }
     fn unit_interval(bits: u64) -> Self {
         const SCALE: f32 = 1.0 / (1u32 << 24) as f32;
         (bits >> 40) as f32 * SCALE
@@ -292,6 +332,36 @@ mod tests {
         assert_eq!(<f64 as Float>::MAX_ABS, libm::ldexp(1.0, 510));
         assert_eq!(<f32 as Float>::MAX_ABS, libm::ldexpf(1.0, 62));
         assert!((<f32 as Float>::MAX_ABS * 2.0).powi(2).is_finite());
+    }
+
+    /// The f32 integer check gives what the f64 check gives for the same value
+    /// (exact there: an f32 times N < 2^29 is an exact f64 product).
+    #[test]
+    fn f32_share_check_is_the_f64_check() {
+        let mut bits: u32 = 0x1234_5678;
+        for n in 1..=70usize {
+            let third = 1.0f32 / n as f32;
+            let mut cases = [
+                0.0f32,
+                -0.0,
+                f32::MIN_POSITIVE,
+                f32::from_bits(1),
+                1.0,
+                2.0,
+                f32::INFINITY,
+                f32::NAN,
+                -1.0,
+            ]
+            .to_vec();
+            for k in 0..8u32 {
+                cases.push(f32::from_bits(third.to_bits().wrapping_add(k).wrapping_sub(4)));
+                bits = bits.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                cases.push(f32::from_bits(bits));
+            }
+            for x in cases {
+                assert_eq!(x.is_share_of(n), f64::from(x).is_share_of(n), "{x:e} for N = {n}");
+            }
+        }
     }
 
     #[test]

@@ -86,18 +86,16 @@ impl<const N: usize, F: Float> Mixture<N, F> {
 
 /// `1 − N · floor`, the mass the rule distributes above the floor.
 ///
-/// The check runs in `f64` whatever the float type: `floor ≤ 1/N` and
-/// `N · floor ≤ 1`, both rounded to `f64`. The rounded product alone accepts
-/// floors up to an ulp above `1/N` (for N = 3, `3 · next_up(1/3)` rounds to
-/// 1), and the equal weights `1/N` every allocator starts from would then be
-/// below the floor. For an `f32` floor (and `N < 2^29`) the `f64` product is
-/// exact, so the check is exactly `N · floor ≤ 1`: `1.0f32 / 3.0`, which is
-/// above 1/3, is refused for N = 3. The spare mass itself is computed in `F`
-/// and is never negative.
+/// For an `f64` floor the check is `floor ≤ 1/N` and `N · floor ≤ 1`, both
+/// rounded: the rounded product alone accepts floors up to an ulp above `1/N`
+/// (for N = 3, `3 · next_up(1/3)` rounds to 1), and the equal weights `1/N`
+/// every allocator starts from would then be below the floor. For an `f32`
+/// floor the check is exactly `N · floor ≤ 1`, in integer arithmetic (the
+/// same answer the `f64` check gives for an `f32` value): `1.0f32 / 3.0`,
+/// which is above 1/3, is refused for N = 3. The spare mass itself is computed
+/// in `F` and is never negative.
 pub(crate) fn spare_mass<const N: usize, F: Float>(floor: F) -> Result<F, Error> {
-    let wide = floor.to_f64();
-    let count = N as f64;
-    if wide >= 0.0 && wide <= 1.0 / count && count * wide <= 1.0 {
+    if floor.is_share_of(N) {
         Ok((F::ONE - F::from_usize(N) * floor).max(F::ZERO))
     } else {
         Err(Error::InvalidFloor)

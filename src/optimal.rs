@@ -143,9 +143,9 @@ pub(crate) fn push_gradient<const N: usize, F: Float>(
     let count = count.saturating_add(1);
     let weight = F::ONE / F::from_u32(u32::from(count));
     let mut next = *means;
-    for (m, &p) in next.iter_mut().zip(pdfs) {
+    for (m, term) in next.iter_mut().zip(density.gradient_terms(pdfs)) {
         // Both in [0, MAX]: their difference, scaled by a weight ≤ 1, stays finite.
-        *m = *m + (density.gradient_term(p) - *m) * weight;
+        *m = *m + (term - *m) * weight;
     }
     (next, count)
 }
