@@ -5,7 +5,7 @@
 //!   samples, beside `baseline/N`: the bare minimum a balance-heuristic loop
 //!   does anyway, `q = Σ α_k p_k` and `sum += f / q`, over the same stream;
 //!   `record/N` runs under `Rule::MEq`, `record_optimal/N` under `Rule::Optimal`,
-//!   which also keeps the gradient window (issue 6's extra bookkeeping).
+//!   which also keeps the gradient window (the rule's extra bookkeeping).
 //! * `update/N/rule` for every rule, each on a fresh copy of a state whose
 //!   `Rule::Optimal` gradient window holds 1024 samples (so `Optimal` takes its
 //!   step rather than return at an empty window), `select` (from `u` and from

@@ -44,7 +44,7 @@ for n in (2, 3, 4, 8, 16):
     if b in results and r in results:
         print(f"| {n} | {cell(b)} | {cell(r)} | {results[r][0] / results[b][0]:.1f}× |")
 
-# Rule::Optimal against MEq, same run (issue 6).
+# Rule::Optimal against MEq, same run.
 print()
 print("| call | N | MEq, ns | Optimal, ns | Optimal / MEq |")
 print("|---|---:|---:|---:|---:|")

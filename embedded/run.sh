@@ -14,14 +14,15 @@ cd "$here"
 
 RAM_BUDGET_F32_N3="${RAM_BUDGET_F32_N3:-128}"
 RAM_BUDGET_F64_N3="${RAM_BUDGET_F64_N3:-256}"
-# The RAM budgets are issue 5's. The code limits are regression limits, about
-# 10 % above the measured size of the whole API (14 834 / 23 428 bytes);
-# issue 5's 8 KiB is not met by the whole API (EMBEDDED.md).
+# RAM budgets: the state for N = 3 in at most 128 bytes (f32) and 256 (f64).
+# Code: the 8 KiB budget is for the f32 one-sample hot path (below); the whole
+# API is over 8 KiB, so its limits are regression limits, about 10 % above its
+# measured size (14 834 / 23 428 bytes, EMBEDDED.md).
 CODE_BUDGET_F32="${CODE_BUDGET_F32:-16384}"
 CODE_BUDGET_F64="${CODE_BUDGET_F64:-25600}"
-# Issue 5's 8 KiB, met and enforced for the f32 one-sample hot path alone (new,
-# record, update under any rule, select_rng, estimate), the part a firmware
-# that only samples adaptively links.
+# 8 KiB for the f32 one-sample hot path alone (new, record, update under any
+# rule, select_rng, estimate), the part a firmware that only samples
+# adaptively links.
 CODE_BUDGET_HOT_PATH="${CODE_BUDGET_HOT_PATH:-8192}"
 QEMU_TIMEOUT="${QEMU_TIMEOUT:-300}"
 

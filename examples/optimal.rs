@@ -1,9 +1,9 @@
-//! Issue 6's measurement: realised `N·Var` of the adaptive one-sample
-//! estimator at `N = 10⁴` samples (warm-up included) under `Rule::Optimal`,
-//! beside `MEq` and `Equal` from the same seeds, on SPEC Examples 1–3, and the
-//! cost-aware form on Example 1 (`C_T · N·Var`); then the same for the
-//! adaptive multi-sample balance estimator (batches of 128, an update after
-//! each), which issue 6 asks to report without a target.
+//! `Rule::Optimal` against its targets: realised `N·Var` of the adaptive
+//! one-sample estimator at `N = 10⁴` samples (warm-up included) under
+//! `Rule::Optimal`, beside `MEq` and `Equal` from the same seeds, on SPEC
+//! Examples 1–3, and the cost-aware form on Example 1 (`C_T · N·Var`); then the
+//! same for the adaptive multi-sample balance estimator (batches of 128, an
+//! update after each), which has no target.
 //!
 //! `cargo run --release --example optimal [RUNS]` (default 1000 runs)
 
@@ -18,7 +18,7 @@ use spec::Example;
 
 fn main() {
     let runs = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1000);
-    println!("Rule::Optimal (issue 6): realised N·Var at N = {SAMPLES}, {runs} seeded runs, update every {UPDATE_EVERY}, floor {FLOOR}");
+    println!("Rule::Optimal: realised N·Var at N = {SAMPLES}, {runs} seeded runs, update every {UPDATE_EVERY}, floor {FLOOR}");
     println!(
         "{:<22} {:>18} {:>18} {:>18} {:>8}",
         "setting", "Optimal", "MEq", "Equal", "target"

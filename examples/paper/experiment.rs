@@ -27,8 +27,9 @@ pub struct Case {
 
 /// Every rule of SPEC §3 as the paper's tables list them; `eq. 49` is
 /// [`Rule::MEqEfficient`] (with equal costs it is `M_eq` itself, so only the
-/// cost-aware form is a row of its own). Then [`Rule::Optimal`] (issue 6), in
-/// its variance form and its cost-aware form (minimum `(Σ α_i c_i)·V1`).
+/// cost-aware form is a row of its own). Then [`Rule::Optimal`], beyond the
+/// paper, in its variance form and its cost-aware form (minimum
+/// `(Σ α_i c_i)·V1`).
 pub const CASES: [Case; 12] = [
     case("Equal", Rule::Equal, false),
     case("1/v", Rule::InverseVariance, false),
@@ -217,8 +218,9 @@ pub struct Plan {
     /// Run `r` uses the seed of run number `first_run + r`: another value
     /// repeats the experiment on fresh samples.
     pub first_run: u64,
-    /// Seeded runs per cell of issue 6's tables ([`issue6`]), at
-    /// [`adaptive_runs::SAMPLES`] samples each.
+    /// Seeded runs per cell of the [`Rule::Optimal`] target tables
+    /// ([`measure_targets`]), at [`adaptive_runs::SAMPLES`] samples each.
+    /// 300 or more give a verdict against the targets.
     pub target_runs: u64,
 }
 
@@ -487,27 +489,29 @@ pub fn run_case(
     })
 }
 
-/// Issue 6's target runs in `--quick` mode: too few for a verdict, enough to
+/// Runs per target cell in `--quick` mode: too few for a verdict, enough to
 /// run the code.
 pub const QUICK_TARGET_RUNS: u64 = 20;
 
-/// One setting of issue 6's targets: an example, with or without costs.
+/// One setting of the [`Rule::Optimal`] targets: an example, with or without costs.
 #[derive(Clone, Copy, Debug)]
 pub struct TargetSetting {
     /// The example.
     pub example: Example,
     /// Whether the rules see the costs (then the figure is `C_T·N·Var`).
     pub with_costs: bool,
-    /// Issue 6's target for the adaptive one-sample estimator under `Rule::Optimal`.
+    /// The target for the adaptive one-sample estimator under `Rule::Optimal`.
     pub target: f64,
     /// The optimum the target is a multiple of (`None` for Example 3, whose
     /// optimum is 0 and whose target is a tenth of Equal's 13.35).
     pub optimum: Option<f64>,
 }
 
-/// Issue 6's four targets: `N·Var ≤ 25.0` (1.1 × 22.71), `≤ 4.61` (1.1 ×
-/// 4.195), `≤ 1.34` (Equal's 13.35 / 10), and cost-aware on Example 1
-/// `C_T·N·Var ≤ 32.0` (1.2 × 26.68).
+/// The four targets `Rule::Optimal` is held to, for the realised figure of
+/// the adaptive one-sample estimator at [`adaptive_runs::SAMPLES`] samples:
+/// `N·Var ≤ 25.0` on Example 1 (1.1 × the optimum 22.71), `≤ 4.61` on
+/// Example 2 (1.1 × 4.195), `≤ 1.34` on Example 3 (Equal's 13.35 / 10), and
+/// cost-aware on Example 1 `C_T·N·Var ≤ 32.0` (1.2 × 26.68).
 pub const TARGETS: [TargetSetting; 4] = [
     target(Example::One, false, 25.0, Some(22.71)),
     target(Example::Two, false, 4.61, Some(4.195)),
@@ -535,7 +539,7 @@ impl TargetSetting {
     }
 }
 
-/// The rules compared in issue 6's tables, in column order.
+/// The rules compared in the target tables, in column order.
 pub const TARGET_RULES: [Rule; 3] = [Rule::Optimal, Rule::MEq, Rule::Equal];
 
 /// Realised `N·Var` (with costs `C_T·N·Var`) and its standard error.
@@ -557,7 +561,7 @@ impl Realised {
     }
 }
 
-/// One row of issue 6's tables: a setting and each of [`TARGET_RULES`].
+/// One row of the target tables: a setting and each of [`TARGET_RULES`].
 #[derive(Clone, Copy, Debug)]
 pub struct TargetRow {
     /// The setting.
@@ -568,14 +572,15 @@ pub struct TargetRow {
     pub multi_sample: [Realised; 3],
 }
 
-/// Issue 6's measurement (the shared `adaptive_runs`): for every setting of
+/// The realised figures behind the target tables (the shared `adaptive_runs`,
+/// as in `examples/optimal.rs`): for every setting of
 /// [`TARGETS`] and rule of [`TARGET_RULES`], `plan.target_runs` seeded runs
 /// of [`adaptive_runs::SAMPLES`] samples, floor [`adaptive_runs::FLOOR`],
 /// of the one-sample loop (update every [`adaptive_runs::UPDATE_EVERY`]) and
 /// of the multi-sample loop (batches of [`adaptive_runs::BATCH`], update after
 /// each). Every rule of a setting sees the same seeds. The cells run in
 /// parallel; `tick` is called once per finished cell.
-pub fn issue6(plan: &Plan, tick: &(dyn Fn() + Sync)) -> Vec<TargetRow> {
+pub fn measure_targets(plan: &Plan, tick: &(dyn Fn() + Sync)) -> Vec<TargetRow> {
     let cells: Vec<(usize, usize, bool)> = (0..TARGETS.len())
         .flat_map(|t| (0..TARGET_RULES.len()).flat_map(move |r| [(t, r, false), (t, r, true)]))
         .collect();
@@ -610,7 +615,7 @@ pub fn issue6(plan: &Plan, tick: &(dyn Fn() + Sync)) -> Vec<TargetRow> {
         .collect()
 }
 
-/// Issue 6's verdict on a realised figure: "met" when even `value + 2 SE` is
+/// The verdict on a realised figure: "met" when even `value + 2 SE` is
 /// within the target, "MISSED" when `value − 2 SE` is above it, otherwise
 /// which side of the target the figure is on, within 2 SE.
 pub fn verdict(r: Realised, target: f64) -> &'static str {

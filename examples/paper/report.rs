@@ -37,11 +37,12 @@ fn spec_inefficiency(example: Example, case: usize) -> Option<f64> {
     }
 }
 
-/// Issue 6's optima of [`misalloc::Rule::Optimal`] and the tolerance its
-/// exact α (1000 exact steps) is held to: Example 1 `V1 = 22.71` and Example 2
+/// The optima [`misalloc::Rule::Optimal`] approaches (minimum one-sample `V1`,
+/// with costs minimum `(Σαc)·V1`) and the tolerance its exact α (1000 exact
+/// steps) is held to: Example 1 `V1 = 22.71` and Example 2
 /// `4.195` to printing precision, Example 3 `V1 = 0` (below 1e-4), and
 /// cost-aware Example 1 `(Σαc)·V1 = 26.68` within 0.05.
-fn issue6_optimum(example: Example, case: usize) -> Option<(f64, f64)> {
+fn optimal_rule_optimum(example: Example, case: usize) -> Option<(f64, f64)> {
     match (example, CASES[case].label) {
         (Example::One, "optimal") => Some((22.71, 0.005)),
         (Example::Two, "optimal") => Some((4.195, 0.005)),
@@ -90,7 +91,7 @@ fn spec_checks(summaries: &[CaseSummary]) -> Vec<SpecCheck> {
                 });
             }
         }
-        if let Some((want, tolerance)) = issue6_optimum(s.example, s.case) {
+        if let Some((want, tolerance)) = optimal_rule_optimum(s.example, s.case) {
             let unit = if c.with_costs { s.exact.unit_cost } else { 1.0 };
             let exact = unit * s.exact.v1[Estimator::OneSample.index()];
             out.push(SpecCheck {
@@ -186,7 +187,7 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary], targets: &[Ta
     );
     let _ = writeln!(
         o,
-        "Exact values (quadrature, computed here) against SPEC §6 and issue 6's optima: {} of {} agree to \
+        "Exact values (quadrature, computed here) against SPEC §6 and Rule::Optimal's optima: {} of {} agree to \
          printing precision{}.\n",
         checks.len() - failed.len(),
         checks.len(),
@@ -436,7 +437,7 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary], targets: &[Ta
          balance heuristic more variance than α = 1/n; α ∝ σ_eq is the Neyman allocation of the equal-weight \
          estimator, variance (Σσ_eq)². The cost-aware rules (σ/√c, M/√c, 1/(c v), 1/(c m²), eq. 49) are \
          heuristics, and none of these closed-form rules is the optimum.\n\
-         * optimal, optimal/c: Rule::Optimal (issue 6) without and with the costs, a multiplicative step \
+         * optimal, optimal/c: Rule::Optimal without and with the costs, a multiplicative step \
          towards the minimum of the one-sample V1 (of (Σαc)·V1 with costs) from the gradient G_i = ∫ f² p_i / q_α² \
          estimated on the samples since the last update. Proven: with exponent 1 and equal costs the step is the \
          minimum-variance population Monte Carlo update of Douc, Guillin, Marin & Robert (2007), which decreases \
@@ -449,7 +450,7 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary], targets: &[Ta
          V1 = Σσ²_eq/α_i, still move with more steps; the equal-weight estimator is not what this α is for. The \
          adaptive rule starts at α = 1/3 and here steps once per checkpoint, so it is not at the optimum at small \
          N: its flags against the exact optimum measure that lag (largest in Example 3, whose exact V1 is 0). \
-         Issue 6's own measurement, with an update every {} samples, is in the last two tables.\n",
+         Its realised variance against its targets, with an update every {} samples, is in the last two tables.\n",
         plan.warmup,
         adaptive_runs::UPDATE_EVERY,
     );
@@ -479,7 +480,7 @@ fn exact_of(summaries: &[CaseSummary], example: Example, label: &str, e: Estimat
         .map(|s| s.exact.v1[e.index()] * if with_costs { s.exact.unit_cost } else { 1.0 })
 }
 
-/// Issue 6's two tables: the targets (one-sample) and the multi-sample path.
+/// The two `Rule::Optimal` tables: against the targets (one-sample) and on the multi-sample path.
 fn render_targets(o: &mut String, plan: &Plan, summaries: &[CaseSummary], targets: &[TargetRow]) {
     let runs = plan.target_runs;
     let enough = runs >= 300;
@@ -501,7 +502,7 @@ fn render_targets(o: &mut String, plan: &Plan, summaries: &[CaseSummary], target
     };
     let _ = writeln!(
         o,
-        "## Rule::Optimal targets (issue 6)\n\n\
+        "## Rule::Optimal targets\n\n\
          Adaptive one-sample balance estimator (eq. 27), select_rng / record, update every {} samples. {common} \
          Verdict: met when the figure + 2 SE is within the target, MISSED when the figure − 2 SE is above it, \
          else the side of the target the figure is on (with R = 300 the SE is about 9% of the figure).{}\n",
@@ -509,7 +510,7 @@ fn render_targets(o: &mut String, plan: &Plan, summaries: &[CaseSummary], target
         if enough {
             ""
         } else {
-            " Fewer than the 300 runs issue 6 asks for: no verdict."
+            " Fewer than 300 runs: no verdict."
         },
     );
     let _ = writeln!(
@@ -549,7 +550,7 @@ fn render_targets(o: &mut String, plan: &Plan, summaries: &[CaseSummary], target
 
     let _ = writeln!(
         o,
-        "## Rule::Optimal on the multi-sample path (issue 6)\n\n\
+        "## Rule::Optimal on the multi-sample path\n\n\
          Adaptive multi-sample balance estimator (eq. 12): batches of {} samples with counts from plan_batch \
          (no minimum per technique), every sample through record_batch, update after each batch, the batch \
          estimates combined by RunningEstimate. {common} The state learns Rule::Optimal's gradient from the \
@@ -585,7 +586,7 @@ fn render_targets(o: &mut String, plan: &Plan, summaries: &[CaseSummary], target
     let _ = writeln!(o);
 }
 
-/// `targets.csv`: issue 6's realised figures, one line per setting, rule and estimator.
+/// `targets.csv`: the realised figures of the target tables, one line per setting, rule and estimator.
 pub fn targets_csv(plan: &Plan, targets: &[TargetRow]) -> String {
     let mut o = String::from("example,costs,rule,estimator,n,runs,value,se,target\n");
     for r in targets {

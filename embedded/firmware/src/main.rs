@@ -13,7 +13,7 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
 use misalloc::SampleAllocator;
 
-// The RAM budgets of issue 5, checked on the target itself.
+// The RAM budgets (EMBEDDED.md, run.sh), checked on the target itself.
 const _: () = assert!(size_of::<SampleAllocator<3, f32>>() <= 128);
 const _: () = assert!(size_of::<SampleAllocator<3, f64>>() <= 256);
 
