@@ -16,8 +16,8 @@ RAM_BUDGET_F32_N3="${RAM_BUDGET_F32_N3:-128}"
 RAM_BUDGET_F64_N3="${RAM_BUDGET_F64_N3:-256}"
 # RAM budgets: the state for N = 3 in at most 128 bytes (f32) and 256 (f64).
 # Code: the 8 KiB budget is for the f32 one-sample hot path (below); the whole
-# API is over 8 KiB, so its limits are regression limits, about 10 % above its
-# measured size (14 834 / 23 428 bytes, EMBEDDED.md).
+# API is over 8 KiB, so its limits are regression limits, set about 10 % above
+# its size at c133754 (14 834 / 23 428 bytes; current figures in EMBEDDED.md).
 CODE_BUDGET_F32="${CODE_BUDGET_F32:-16384}"
 CODE_BUDGET_F64="${CODE_BUDGET_F64:-25600}"
 # 8 KiB for the f32 one-sample hot path alone (new, record, update under any
