@@ -1,5 +1,5 @@
 //! Rule::Optimal: the pure step with exact (quadrature) gradients converges to
-//! the optima SPEC and issue 6 state, and the streaming rule behaves.
+//! the optima of SPEC's examples, and the streaming rule behaves.
 
 #![allow(clippy::needless_range_loop)]
 
@@ -15,7 +15,7 @@ fn iterate(example: Example, costs: &[f64; 3], steps: usize) -> (Mixture<3>, Vec
 
 #[test]
 fn exact_steps_reach_the_minimum_variance_of_example_1() {
-    // Issue 6: V1 = 22.71 at α ≈ (0, .901, .099), printed to four digits (so
+    // SPEC §7: V1 = 22.71 at α ≈ (0, .901, .099), printed to four digits (so
     // within 0.005). The optimum lies on the boundary (α_1 = 0), where
     // multiplicative steps converge sublinearly: 1000 exact steps are needed.
     let (alpha, objective) = iterate(Example::One, &[1.0; 3], 1000);
@@ -50,7 +50,7 @@ fn exact_steps_find_the_zero_variance_mixture_of_example_3() {
 
 #[test]
 fn exact_steps_reach_the_minimum_variance_of_example_2() {
-    // Issue 6: the optimum of Example 2 is 4.195.
+    // The optimum of Example 2 is 4.195.
     let (_, objective) = iterate(Example::Two, &[1.0; 3], 400);
     let last = *objective.last().unwrap();
     assert!((last - 4.195).abs() < 0.005, "{last}");
@@ -58,7 +58,7 @@ fn exact_steps_reach_the_minimum_variance_of_example_2() {
 
 #[test]
 fn exact_cost_aware_steps_reach_the_minimum_cost_times_variance() {
-    // Issue 6: min (Σ α_i c_i) V1 on Example 1 is 26.68, technique 1 alone.
+    // min (Σ α_i c_i) V1 on Example 1 is 26.68, technique 1 alone.
     let (alpha, objective) = iterate(Example::One, &spec::COSTS, 400);
     let last = *objective.last().unwrap();
     assert!((last - 26.68).abs() < 0.05, "{last}");
@@ -142,10 +142,10 @@ fn the_streaming_rule_waits_for_samples_and_resets_its_window() {
 }
 
 #[test]
-fn adaptive_optimal_meets_the_issue_6_targets() {
-    // Issue 6's targets for the realised N·Var (C_T·N·Var with costs) at
+fn adaptive_optimal_meets_its_targets() {
+    // The targets (BENCHMARKS.md) for the realised N·Var (C_T·N·Var with costs) at
     // N = 10⁴ samples, warm-up included, over at least 300 seeded runs. 400
-    // runs here (the example runs 1000); the claim checked is the issue's, on
+    // runs here (the example runs 1000); the claim is checked on
     // the realised numbers. The SE of each figure (printed) is about 5 % of
     // it; the margins to the targets are 3 to 20 SE (BENCHMARKS.md).
     use common::adaptive_runs::measure;

@@ -115,8 +115,8 @@ fn example_1_inefficiencies_match_spec() {
 }
 
 #[test]
-fn exact_optimal_alpha_is_issue_6_optimum() {
-    // Rule::Optimal's exact α: 1000 exact steps from equal α. Issue 6's optima:
+fn exact_optimal_alpha_is_the_optimum() {
+    // Rule::Optimal's exact α: 1000 exact steps from equal α. The optima:
     // Example 1 V1 = 22.71 (printed to four digits: within 0.005), Example 2
     // 4.195, Example 3 0 (q ∝ f), cost-aware Example 1 (Σαc)·V1 = 26.68.
     let one = Estimator::OneSample.index();
@@ -155,13 +155,13 @@ fn exact_optimal_alpha_is_issue_6_optimum() {
 }
 
 #[test]
-fn issue_6_tables_are_finite_seeded_and_deterministic() {
+fn target_tables_are_finite_seeded_and_deterministic() {
     let plan = Plan {
         target_runs: 3,
         ..Plan::quick()
     };
-    let rows = experiment::issue6(&plan, &|| {});
-    let again = experiment::issue6(&plan, &|| {});
+    let rows = experiment::measure_targets(&plan, &|| {});
+    let again = experiment::measure_targets(&plan, &|| {});
     assert_eq!(rows.len(), experiment::TARGETS.len());
     for (r, a) in rows.iter().zip(&again) {
         for (x, y) in r

@@ -1,4 +1,4 @@
-//! Issue 6's measurement, shared by `examples/optimal.rs`, `examples/paper` and
+//! Rule::Optimal's realised-variance measurement against its targets, shared by `examples/optimal.rs`, `examples/paper` and
 //! `tests/optimal.rs`: realised `N·Var` at `N = 10⁴` samples, warm-up included,
 //! over seeded runs of a SPEC example, of the adaptive one-sample estimator
 //! ([`measure`]) and of the adaptive multi-sample balance estimator
