@@ -1,22 +1,35 @@
 //! Fixed budgets for the multi-sample model: integer counts from a mixture (SPEC §5).
 
 use crate::error::Error;
+use crate::exact;
 use crate::float::Float;
 use crate::mixture::Mixture;
 use crate::rules::check_costs;
 
 /// Integer counts for a sample budget `B`: `Σ N_i = B` exactly.
 ///
-/// Largest-remainder apportionment of the quotas `α_i B` (ties to the lower
-/// index), so `|N_i − α_i B| < 1` for every technique when `min_per_technique`
-/// is 0. When `B ≥ N · min_per_technique`, every technique gets at least the
-/// minimum: techniques whose quota is below it are raised to it and the others
-/// share what is left in proportion to their `α` (so the quota bound then holds
-/// against those renormalised quotas). When every quota is at least the
-/// minimum, the counts are those of `min_per_technique = 0`. When the budget
-/// cannot give every technique the minimum, the minimum is ignored.
+/// Largest-remainder apportionment of the quotas `q_i = α_i B / Σ_k α_k`
+/// (the stored `α` sums to 1 only within a few ulps), so
+/// `|N_i − q_i| < 1` for every technique when `min_per_technique` is 0, and
+/// `α_i = 0` gets nothing. When `B ≥ N · min_per_technique`, every technique
+/// gets at least the minimum: techniques whose quota is below it are raised to
+/// it and the others share what is left in proportion to their `α` (so the
+/// quota bound then holds against those renormalised quotas,
+/// `α_i L / Σ_{k free} α_k` with `L` the budget left after the raised ones).
+/// When every quota is at least the minimum, the counts are those of
+/// `min_per_technique = 0`. When the budget cannot give every technique the
+/// minimum, the minimum is ignored.
 ///
-/// Time is at most quadratic in `N`; no allocation, no panic.
+/// Everything is exact, for every `B ≤ u32::MAX`, in `f32` as in `f64`: the
+/// weights are taken as the dyadic rationals they are and the quotas computed
+/// in integer arithmetic, so `⌊q_i⌋`, whether `q_i` is an integer, and the
+/// decision to raise a technique (`q_i <` the minimum) are exact. Each
+/// technique with a non-zero remainder `q_i − ⌊q_i⌋` may get one more sample,
+/// the largest remainders first, compared by their first 64 bits
+/// (`⌊2^64 (q_i − ⌊q_i⌋)⌋`; ties to the lower index).
+///
+/// Time is at most quadratic in `N`; no allocation, no panic; the stack holds
+/// two fixed-width integers at a time (144 bytes each for `f64`, 32 for `f32`).
 ///
 /// ```
 /// use misalloc::{sample_budget, Mixture};
@@ -24,6 +37,8 @@ use crate::rules::check_costs;
 /// assert_eq!(sample_budget(&m, 10, 0), [5, 3, 2]);
 /// assert_eq!(sample_budget(&m, 7, 0), [4, 2, 1]);
 /// assert_eq!(sample_budget(&m, 7, 2), [3, 2, 2]);
+/// let half = Mixture::<2, f32>::uniform();
+/// assert_eq!(sample_budget(&half, u32::MAX, 0), [2_147_483_648, 2_147_483_647]);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 pub fn sample_budget<const N: usize, F: Float>(
@@ -32,97 +47,109 @@ pub fn sample_budget<const N: usize, F: Float>(
     min_per_technique: u32,
 ) -> [u32; N] {
     let alpha = mixture.as_array();
-    let minimum = min_per_technique as u64;
-    let fits_minimum = minimum.saturating_mul(N as u64) <= u64::from(budget);
+    let minimum = min_per_technique;
+    let fits_minimum = u64::from(minimum).saturating_mul(N as u64) <= u64::from(budget);
     if minimum == 0 || !fits_minimum {
-        return largest_remainder(alpha, &[true; N], u64::from(budget));
+        return largest_remainder(alpha, &[true; N], budget);
     }
     // Raise the techniques whose quota falls below the minimum, one round at a
-    // time: renormalising the rest can push another one below it. At most N rounds.
+    // time: renormalising the rest can push another one below it. At most N
+    // rounds. Some free technique always keeps its quota (the free quotas sum
+    // to `left ≥ free · minimum`), so the free set never empties.
     let mut free = [true; N];
     for _ in 0..N {
-        let free_mass = alpha
-            .iter()
-            .zip(&free)
-            .fold(F::ZERO, |s, (&a, &f)| if f { s + a } else { s });
-        let raised = free.iter().filter(|f| !**f).count() as u64;
-        let left = u64::from(budget).saturating_sub(raised.saturating_mul(minimum));
+        let mut mass = active_mass(alpha, &free);
+        let left = budget.saturating_sub(raised_total(&free, minimum));
         let mut changed = false;
-        for (f, a) in free.iter_mut().zip(alpha) {
-            if *f && (free_mass <= F::ZERO || *a / free_mass * F::from_u64(left) < F::from_u64(minimum)) {
-                *f = false;
-                changed = true;
+        for (f, &a) in free.iter_mut().zip(alpha) {
+            if *f {
+                let mut quota = F::QUOTA_ZERO;
+                exact::add_scaled(quota.as_mut(), a, u64::from(left), 0);
+                if exact::divide(quota.as_mut(), mass.as_mut(), false).is_some_and(|q| q.whole < minimum) {
+                    *f = false;
+                    changed = true;
+                }
             }
         }
         if !changed {
             break;
         }
     }
-    let raised = free.iter().filter(|f| !**f).count() as u64;
-    let left = u64::from(budget).saturating_sub(raised.saturating_mul(minimum));
+    let left = budget.saturating_sub(raised_total(&free, minimum));
     let mut counts = largest_remainder(alpha, &free, left);
     for (n, f) in counts.iter_mut().zip(&free) {
         if !*f {
-            *n = min_per_technique;
+            *n = minimum;
         }
     }
     counts
 }
 
+/// `minimum ×` the number of techniques not free (at most the budget).
+fn raised_total<const N: usize>(free: &[bool; N], minimum: u32) -> u32 {
+    let raised = free.iter().filter(|f| !**f).count();
+    minimum.saturating_mul(u32::try_from(raised).unwrap_or(u32::MAX))
+}
+
+/// `Σ_{k active} α_k · 2^SUBNORMAL_SHIFT`, exactly.
+fn active_mass<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N]) -> F::QuotaLimbs {
+    let mut mass = F::QUOTA_ZERO;
+    for (&a, _) in alpha.iter().zip(active).filter(|(_, on)| **on) {
+        exact::add_scaled(mass.as_mut(), a, 1, 0);
+    }
+    mass
+}
+
 /// Largest-remainder apportionment of `total` among the techniques marked
 /// `active`, in proportion to their `α` renormalised over the active ones.
-fn largest_remainder<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N], total: u64) -> [u32; N] {
-    let mass = alpha
-        .iter()
-        .zip(active)
-        .fold(F::ZERO, |s, (&a, &on)| if on { s + a } else { s });
+fn largest_remainder<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N], total: u32) -> [u32; N] {
+    let mut mass = active_mass(alpha, active);
     let mut counts = [0u32; N];
-    let mut remainders = [-F::ONE; N];
-    if mass <= F::ZERO {
-        // Nothing is active (every active weight is zero): give all to the heaviest technique.
-        give_rest(&mut counts, alpha, total);
-        return counts;
-    }
-    let mut assigned = 0u64;
-    for ((n, r), (a, &on)) in counts
+    let mut remainders: [Option<u64>; N] = [None; N];
+    let mut assigned = 0u32;
+    for ((n, r), (&a, _)) in counts
         .iter_mut()
         .zip(remainders.iter_mut())
         .zip(alpha.iter().zip(active))
+        .filter(|(_, (_, on))| **on)
     {
-        if on {
-            let quota = *a / mass * F::from_u64(total);
-            let whole = quota.floor();
-            // `whole ≤ quota ≤ total ≤ u32::MAX`, so the cast is exact.
-            *n = whole.to_u32();
-            *r = quota - whole;
-            assigned = assigned.saturating_add(u64::from(*n));
+        let mut quota = F::QUOTA_ZERO;
+        exact::add_scaled(quota.as_mut(), a, u64::from(total), 0);
+        // `q_i ≤ total < 2^32`: only a zero mass (no active weight) has no share.
+        if let Some(share) = exact::divide(quota.as_mut(), mass.as_mut(), true) {
+            *n = share.whole;
+            *r = (!share.exact).then_some(share.key);
+            assigned = assigned.saturating_add(share.whole);
         }
     }
+    // The quotas sum to `total` exactly, so the deficit `Σ (q_i − ⌊q_i⌋)` is
+    // an integer below the number of non-zero remainders: one sample each to
+    // the largest of them covers it.
     let mut deficit = total.saturating_sub(assigned);
     while deficit > 0 {
-        let mut best: Option<usize> = None;
-        let mut best_remainder = F::ZERO;
-        for (i, &r) in remainders.iter().enumerate() {
-            if r >= F::ZERO && (best.is_none() || r > best_remainder) {
-                best = Some(i);
-                best_remainder = r;
-            }
-        }
-        let Some(i) = best else { break };
+        let best = remainders
+            .iter()
+            .enumerate()
+            .fold(None, |best: Option<(usize, u64)>, (i, r)| match (best, *r) {
+                (Some((_, b)), Some(r)) if r > b => Some((i, r)),
+                (None, Some(r)) => Some((i, r)),
+                _ => best,
+            });
+        let Some((i, _)) = best else { break };
         if let (Some(n), Some(r)) = (counts.get_mut(i), remainders.get_mut(i)) {
             *n = n.saturating_add(1);
-            *r = -F::ONE;
+            *r = None;
         }
         deficit = deficit.saturating_sub(1);
     }
-    // Only reachable if the quotas summed to less than `total - N`, which a
-    // valid mixture cannot do; keeps the sum exact regardless.
+    // Only reachable with no active weight at all, which the callers never
+    // pass; keeps the sum exact regardless.
     give_rest(&mut counts, alpha, deficit);
     counts
 }
 
 /// Adds `rest` to the count of the technique with the largest `α`.
-fn give_rest<const N: usize, F: Float>(counts: &mut [u32; N], alpha: &[F; N], rest: u64) {
+fn give_rest<const N: usize, F: Float>(counts: &mut [u32; N], alpha: &[F; N], rest: u32) {
     if rest == 0 {
         return;
     }
@@ -134,7 +161,7 @@ fn give_rest<const N: usize, F: Float>(counts: &mut [u32; N], alpha: &[F; N], re
         }
     });
     if let Some(n) = counts.get_mut(heaviest) {
-        *n = n.saturating_add(u32::try_from(rest).unwrap_or(u32::MAX));
+        *n = n.saturating_add(rest);
     }
 }
 

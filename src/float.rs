@@ -109,6 +109,24 @@ pub trait Float:
     /// `u ∈ [0, 1)` from the top bits of `bits`: `(bits >> 11) / 2^53` for
     /// `f64` (as [`crate::unit_interval`]), `(bits >> 40) / 2^24` for `f32`.
     fn unit_interval(bits: u64) -> Self;
+
+    /// The bits of the stored fraction: 52 for `f64`, 23 for `f32`.
+    #[doc(hidden)]
+    const FRACTION_BITS: u32;
+    /// `−log2` of the smallest subnormal: 1074 for `f64`, 149 for `f32`, so
+    /// that `x · 2^SUBNORMAL_SHIFT` is an integer for every finite `x`.
+    #[doc(hidden)]
+    const SUBNORMAL_SHIFT: u32;
+    /// Room for an exact `Σ_k α_k · 2^SUBNORMAL_SHIFT` times a `u32`, shifted
+    /// by 33 bits: 18 limbs for `f64`, 4 for `f32` (little-endian `u64`s).
+    #[doc(hidden)]
+    type QuotaLimbs: Copy + AsRef<[u64]> + AsMut<[u64]>;
+    /// Zero [`Float::QuotaLimbs`].
+    #[doc(hidden)]
+    const QUOTA_ZERO: Self::QuotaLimbs;
+    /// The bit pattern, in the low bits of a `u64`.
+    #[doc(hidden)]
+    fn to_bits64(self) -> u64;
 }
 
 impl Float for f64 {
@@ -172,6 +190,13 @@ impl Float for f64 {
     fn unit_interval(bits: u64) -> Self {
         const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
         (bits >> 11) as f64 * SCALE
+    }
+    const FRACTION_BITS: u32 = 52;
+    const SUBNORMAL_SHIFT: u32 = 1074;
+    type QuotaLimbs = [u64; 18];
+    const QUOTA_ZERO: [u64; 18] = [0; 18];
+    fn to_bits64(self) -> u64 {
+        self.to_bits()
     }
 }
 
@@ -248,6 +273,13 @@ impl Float for f32 {
     fn unit_interval(bits: u64) -> Self {
         const SCALE: f32 = 1.0 / (1u32 << 24) as f32;
         (bits >> 40) as f32 * SCALE
+    }
+    const FRACTION_BITS: u32 = 23;
+    const SUBNORMAL_SHIFT: u32 = 149;
+    type QuotaLimbs = [u64; 4];
+    const QUOTA_ZERO: [u64; 4] = [0; 4];
+    fn to_bits64(self) -> u64 {
+        u64::from(self.to_bits())
     }
 }
 

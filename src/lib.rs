@@ -76,6 +76,7 @@ mod budget;
 mod config;
 mod error;
 mod estimators;
+mod exact;
 mod float;
 mod mixture;
 mod moments;

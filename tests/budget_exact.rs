@@ -1,0 +1,346 @@
+//! Exact checks of the integer budgets, in `f32` and in `f64`.
+//!
+//! Every claim is checked in exact arithmetic: each float converted exactly to
+//! a rational (`f32` through `f64`, which is exact), never against a float
+//! tolerance. Every property runs for both float types and for `N ∈ {1, 2, 3, 8}`.
+//!
+//! Cases follow `PROPTEST_CASES` (default 256). The RNG seed is fixed unless
+//! `PROPTEST_RNG_SEED` is set, so a run is deterministic.
+
+use misalloc::{sample_budget, Float, Mixture};
+use num_rational::BigRational;
+use num_traits::{ToPrimitive, Zero};
+use proptest::prelude::*;
+use proptest::strategy::BoxedStrategy;
+use proptest::test_runner::{FileFailurePersistence, RngSeed};
+
+/// `ProptestConfig::default()` (which reads `PROPTEST_CASES` and the other
+/// `PROPTEST_*` variables) with a fixed seed unless `PROPTEST_RNG_SEED` chose
+/// one, and failures persisted in `proptest-regressions/budget_exact.txt`
+/// unless persistence was disabled.
+fn proptest_config() -> ProptestConfig {
+    let default = ProptestConfig::default();
+    let rng_seed = match default.rng_seed {
+        RngSeed::Random => RngSeed::Fixed(0x6275_6467_6574_7321),
+        chosen => chosen,
+    };
+    let failure_persistence = default.failure_persistence.as_ref().map(|_| {
+        Box::new(FileFailurePersistence::Direct(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/proptest-regressions/budget_exact.txt"
+        ))) as Box<dyn proptest::test_runner::FailurePersistence>
+    });
+    ProptestConfig {
+        rng_seed,
+        failure_persistence,
+        ..default
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Exact values
+// ---------------------------------------------------------------------------
+
+/// What the tests need of a float type beyond [`Float`].
+trait Exact: Float {
+    /// The value as an `f64` (exact for both types).
+    fn wide(self) -> f64;
+    /// Non-negative finite weights for `Mixture::from_weights`.
+    fn weight() -> BoxedStrategy<Self>;
+}
+
+impl Exact for f64 {
+    fn wide(self) -> f64 {
+        self
+    }
+    fn weight() -> BoxedStrategy<Self> {
+        prop_oneof![
+            2 => Just(0.0),
+            6 => 0.0..1.0f64,
+            1 => Just(1.0),
+            1 => (-300.0..300.0f64).prop_map(|e| 10f64.powf(e)),
+            1 => (1u64..0x7ff0_0000_0000_0000).prop_map(f64::from_bits),
+        ]
+        .boxed()
+    }
+}
+
+impl Exact for f32 {
+    fn wide(self) -> f64 {
+        f64::from(self)
+    }
+    fn weight() -> BoxedStrategy<Self> {
+        prop_oneof![
+            2 => Just(0.0),
+            6 => 0.0..1.0f32,
+            1 => Just(1.0),
+            1 => (-40.0..38.0f32).prop_map(|e| 10f32.powf(e)),
+            1 => (1u32..0x7f80_0000).prop_map(f32::from_bits),
+        ]
+        .prop_filter("finite", |w| w.is_finite())
+        .boxed()
+    }
+}
+
+/// A float as an exact rational.
+fn rat<F: Exact>(x: F) -> BigRational {
+    BigRational::from_float(x.wide()).expect("a finite float")
+}
+
+fn int(n: u64) -> BigRational {
+    BigRational::from_integer(n.into())
+}
+
+fn sum(values: impl IntoIterator<Item = BigRational>) -> BigRational {
+    values.into_iter().fold(BigRational::zero(), |s, x| s + x)
+}
+
+/// `|n − q| < 1`, exactly.
+fn within_one(n: u64, q: &BigRational) -> bool {
+    let d = int(n) - q;
+    d < int(1) && d > -int(1)
+}
+
+/// `⌊2^64 · frac⌋`: the key by which the budgets rank fractional remainders.
+fn key(frac: &BigRational) -> u64 {
+    (frac * int(1 << 32) * int(1 << 32))
+        .floor()
+        .to_integer()
+        .to_u64()
+        .expect("frac < 1")
+}
+
+// ---------------------------------------------------------------------------
+// Generators
+// ---------------------------------------------------------------------------
+
+/// A mixture from weights of every magnitude (zeros included), possibly floored.
+fn mixture<const N: usize, F: Exact>() -> impl Strategy<Value = Mixture<N, F>> {
+    (
+        proptest::array::uniform::<_, N>(F::weight()),
+        0..N,
+        prop::option::weighted(0.3, 0.0..=1.0f64),
+    )
+        .prop_map(|(mut w, keep, floor)| {
+            if w.iter().all(|w| *w == F::ZERO) {
+                w[keep] = F::ONE;
+            }
+            let m = Mixture::from_weights(w).expect("non-negative finite weights, not all zero");
+            floor.map_or(m, |x| m.with_floor(F::from_f64(x / N as f64)).unwrap_or(m))
+        })
+}
+
+/// Sample budgets from 0 to `u32::MAX`, with weight on the large ones.
+fn sample_budget_value() -> impl Strategy<Value = u32> {
+    prop_oneof![
+        2 => 0u32..20,
+        1 => 0u32..10_000,
+        3 => any::<u32>(),
+        2 => (24u32..32, -3i64..=3).prop_map(|(e, d)| ((1i64 << e) + d) as u32),
+        1 => (u32::MAX - 100)..=u32::MAX,
+    ]
+}
+
+fn minimum() -> impl Strategy<Value = u32> {
+    prop_oneof![
+        Just(0),
+        1u32..5,
+        0u32..1000,
+        any::<u32>(),
+        Just(u32::MAX / 8),
+        Just(u32::MAX / 3)
+    ]
+}
+
+// ---------------------------------------------------------------------------
+// sample_budget
+// ---------------------------------------------------------------------------
+
+/// The documented apportionment, in exact arithmetic: `⌊q_i⌋` for every
+/// active technique, `q_i = α_i · total / Σ_active α`, then one more sample to
+/// each of the `total − Σ ⌊q_i⌋` largest non-zero remainders, ranked by
+/// `⌊2^64 · (q_i − ⌊q_i⌋)⌋`, ties to the lower index.
+fn apportion(alpha: &[BigRational], active: &[bool], total: u64) -> Vec<u64> {
+    let mass = sum(alpha.iter().zip(active).filter(|(_, on)| **on).map(|(a, _)| a.clone()));
+    let mut counts = vec![0u64; alpha.len()];
+    let mut keys: Vec<Option<u64>> = vec![None; alpha.len()];
+    for i in 0..alpha.len() {
+        if active[i] {
+            let q = &alpha[i] * int(total) / &mass;
+            let whole = q.floor();
+            counts[i] = whole.to_integer().to_u64().unwrap();
+            let frac = q - whole;
+            if !frac.is_zero() {
+                keys[i] = Some(key(&frac));
+            }
+        }
+    }
+    let deficit = total - counts.iter().sum::<u64>();
+    for _ in 0..deficit {
+        let mut best: Option<usize> = None;
+        for (i, k) in keys.iter().enumerate() {
+            if let Some(k) = k {
+                if best.is_none_or(|b| keys[b].unwrap() < *k) {
+                    best = Some(i);
+                }
+            }
+        }
+        let i = best.expect("a deficit has a non-zero remainder to take it");
+        counts[i] += 1;
+        keys[i] = None;
+    }
+    counts
+}
+
+/// The techniques raised to the minimum, in exact arithmetic: rounds in which
+/// every free technique whose quota `α_i · left / Σ_free α` is below the
+/// minimum is raised, until a round raises none.
+fn raised(alpha: &[BigRational], budget: u64, minimum: u64) -> Vec<bool> {
+    let n = alpha.len();
+    let mut free = vec![true; n];
+    for _ in 0..n {
+        let mass = sum(alpha.iter().zip(&free).filter(|(_, f)| **f).map(|(a, _)| a.clone()));
+        let left = budget - minimum * free.iter().filter(|f| !**f).count() as u64;
+        let below: Vec<usize> = (0..n)
+            .filter(|&i| free[i] && &alpha[i] * int(left) / &mass < int(minimum))
+            .collect();
+        if below.is_empty() {
+            break;
+        }
+        for i in below {
+            free[i] = false;
+        }
+    }
+    free.iter().map(|f| !f).collect()
+}
+
+fn check_sample_budget<const N: usize, F: Exact>(
+    m: &Mixture<N, F>,
+    budget: u32,
+    minimum: u32,
+) -> Result<(), TestCaseError> {
+    let alpha: Vec<BigRational> = m.as_array().iter().map(|&a| rat(a)).collect();
+    let mass = sum(alpha.iter().cloned());
+    let b = u64::from(budget);
+    let counts = sample_budget(m, budget, minimum);
+    let plain = sample_budget(m, budget, 0);
+    let total = |c: &[u32; N]| c.iter().map(|&n| u64::from(n)).sum::<u64>();
+    prop_assert_eq!(total(&plain), b, "{:?}", plain);
+    prop_assert_eq!(total(&counts), b, "{:?}", counts);
+    // |N_i − α_i B / Σα| < 1, exactly; α_i = 0 gets nothing.
+    for i in 0..N {
+        let q = &alpha[i] * int(b) / &mass;
+        prop_assert!(
+            within_one(u64::from(plain[i]), &q),
+            "technique {i}: {} samples for quota {q} (B {budget}, α {:?})",
+            plain[i],
+            m.as_array()
+        );
+        if alpha[i].is_zero() {
+            prop_assert_eq!(plain[i], 0);
+        }
+    }
+    let plain_reference = apportion(&alpha, &[true; N], b);
+    prop_assert_eq!(
+        plain.map(u64::from).to_vec(),
+        plain_reference,
+        "plain counts differ from the reference"
+    );
+
+    let fits = u64::from(minimum) * N as u64 <= b;
+    if minimum == 0 || !fits {
+        prop_assert_eq!(counts, plain, "a minimum the budget cannot give is ignored");
+        return Ok(());
+    }
+    let up = raised(&alpha, b, u64::from(minimum));
+    let left = b - u64::from(minimum) * up.iter().filter(|r| **r).count() as u64;
+    let free: Vec<bool> = up.iter().map(|r| !r).collect();
+    let free_mass = sum(alpha.iter().zip(&free).filter(|(_, f)| **f).map(|(a, _)| a.clone()));
+    for i in 0..N {
+        prop_assert!(counts[i] >= minimum, "{counts:?} below the minimum {minimum}");
+        if up[i] {
+            prop_assert_eq!(counts[i], minimum, "a raised technique gets the minimum exactly");
+        } else {
+            let q = &alpha[i] * int(left) / &free_mass;
+            prop_assert!(
+                within_one(u64::from(counts[i]), &q),
+                "technique {i}: {} samples for renormalised quota {q} ({counts:?}, B {budget}, min {minimum})",
+                counts[i]
+            );
+        }
+    }
+    let mut reference = apportion(&alpha, &free, left);
+    for i in 0..N {
+        if up[i] {
+            reference[i] = u64::from(minimum);
+        }
+    }
+    prop_assert_eq!(
+        counts.map(u64::from).to_vec(),
+        reference,
+        "counts differ from the reference"
+    );
+    // Every quota at least the minimum: the minimum changes nothing.
+    if alpha.iter().all(|a| a * int(b) / &mass >= int(u64::from(minimum))) {
+        prop_assert_eq!(counts, plain);
+    }
+    Ok(())
+}
+
+/// The reported case: `[2^31, 2^31]` for `u32::MAX` in `f32`.
+#[test]
+fn f32_sample_budget_sums_to_budgets_above_2_pow_24() {
+    let m = Mixture::<2, f32>::uniform();
+    assert_eq!(sample_budget(&m, u32::MAX, 0), [2_147_483_648, 2_147_483_647]);
+    for budget in [1 << 24, (1 << 24) + 1, (1 << 25) + 3, 1 << 31, u32::MAX - 1, u32::MAX] {
+        check_sample_budget(&m, budget, 0).unwrap();
+        check_sample_budget(&Mixture::<3, f32>::uniform(), budget, 0).unwrap();
+        check_sample_budget(&Mixture::<3, f32>::from_weights([0.5, 0.3, 0.2]).unwrap(), budget, 0).unwrap();
+        check_sample_budget(&Mixture::<3, f32>::from_weights([0.5, 0.3, 0.2]).unwrap(), budget, 7).unwrap();
+        check_sample_budget(&Mixture::<3, f64>::from_weights([0.5, 0.3, 0.2]).unwrap(), budget, 0).unwrap();
+    }
+}
+
+/// The quota is `α_i B / Σα`: with `Σα ≠ 1` a quota `α_i B` on an integer
+/// is not the quota, and the raise decision is exact at the boundary.
+#[test]
+fn sample_budget_quota_is_renormalised_and_exact() {
+    // f32 thirds sum to just above 1 (3 · fl(1/3) rounds up): exact quotas B/3.
+    let m = Mixture::<3, f32>::uniform();
+    assert_eq!(sample_budget(&m, 3 * 1_000_000_001, 0), [1_000_000_001; 3]);
+    check_sample_budget(&m, 3 * 1_000_000_001, 1_000_000_001).unwrap();
+    // Quotas exactly at the minimum are not raised.
+    let m = Mixture::<2, f64>::from_weights([1.0, 3.0]).unwrap();
+    assert_eq!(sample_budget(&m, 8, 2), [2, 6]);
+    assert_eq!(sample_budget(&m, 7, 2), [2, 5]);
+    check_sample_budget(&m, 7, 2).unwrap();
+}
+
+// ---------------------------------------------------------------------------
+// Properties, for f32 and f64 and N ∈ {1, 2, 3, 8}
+// ---------------------------------------------------------------------------
+
+macro_rules! properties {
+    ($($n:literal $float:ident: $sample:ident;)*) => {
+        proptest! {
+            #![proptest_config(proptest_config())]
+            $(
+                #[test]
+                fn $sample(m in mixture::<$n, $float>(), b in sample_budget_value(), min in minimum()) {
+                    check_sample_budget(&m, b, min)?;
+                }
+            )*
+        }
+    };
+}
+
+properties! {
+    1 f32: sample_budget_is_exact_f32_1;
+    2 f32: sample_budget_is_exact_f32_2;
+    3 f32: sample_budget_is_exact_f32_3;
+    8 f32: sample_budget_is_exact_f32_8;
+    1 f64: sample_budget_is_exact_f64_1;
+    2 f64: sample_budget_is_exact_f64_2;
+    3 f64: sample_budget_is_exact_f64_3;
+    8 f64: sample_budget_is_exact_f64_8;
+}
