@@ -127,15 +127,7 @@ fn largest_remainder<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N
     // the largest of them covers it.
     let mut deficit = total.saturating_sub(assigned);
     while deficit > 0 {
-        let best = remainders
-            .iter()
-            .enumerate()
-            .fold(None, |best: Option<(usize, u64)>, (i, r)| match (best, *r) {
-                (Some((_, b)), Some(r)) if r > b => Some((i, r)),
-                (None, Some(r)) => Some((i, r)),
-                _ => best,
-            });
-        let Some((i, _)) = best else { break };
+        let Some(i) = largest(&remainders) else { break };
         if let (Some(n), Some(r)) = (counts.get_mut(i), remainders.get_mut(i)) {
             *n = n.saturating_add(1);
             *r = None;
@@ -165,18 +157,31 @@ fn give_rest<const N: usize, F: Float>(counts: &mut [u32; N], alpha: &[F; N], re
     }
 }
 
-/// Integer counts for a cost budget `C`: `Σ N_i c_i ≤ C` (summed in index
-/// order, as written), with `N_i` proportional to `α`.
+/// Integer counts for a cost budget `C`: `Σ N_i c_i ≤ C` exactly, with `N_i`
+/// proportional to `α`.
 ///
-/// The number of mixture samples the budget buys is `T = C / Σ α_i c_i`; the
-/// counts are `⌊α_i T⌋`, then single samples are added by largest remainder
-/// while they still fit. So `N_i < α_i T + 1` up to rounding (a technique may
-/// get the one sample its remainder asks for: `N_i ≤ α_i T` does not hold) and
-/// `N_i > α_i T − 1` whenever the leftover budget could pay for it.
+/// The number of mixture samples the budget buys is `T = C / Σ_k α_k c_k`;
+/// each count is `⌊α_i T⌋`, and then each technique whose quota `α_i T` is not
+/// an integer gets one more sample while that still fits the budget, the
+/// largest remainders first (compared by the first 64 bits of `α_i T − ⌊α_i T⌋`;
+/// ties to the lower index). Everything is computed exactly, in `f32` as in
+/// `f64`, on the stored values taken as the dyadic rationals they are, so:
+///
+/// * `Σ N_i c_i ≤ C` holds exactly, as real numbers (the floors alone spend
+///   `Σ ⌊α_i T⌋ c_i ≤ Σ α_i T c_i = C`), and so does
+///   [`spent`]`(&counts, costs) ≤ C`, that sum rounded to nearest;
+/// * `|N_i − α_i T| < 1` for every technique, exactly;
+/// * a technique left below its quota could not take one more sample:
+///   `Σ_k N_k c_k + c_i > C` (or its count is already `u32::MAX`).
 ///
 /// [`Error::InvalidBudget`] for a NaN, infinite or negative budget,
 /// [`Error::InvalidCost`] for a cost that is not finite and positive,
-/// [`Error::BudgetTooLarge`] when a count would not fit a `u32`.
+/// [`Error::BudgetTooLarge`] exactly when some quota `α_i T` is at least
+/// `2^32`, so that its count cannot fit a `u32`.
+///
+/// Time is linear in `N` (with a 97-step long division per technique); no
+/// allocation, no panic; the stack holds three fixed-width integers at a time
+/// (408 bytes each for `f64`, 64 for `f32`).
 ///
 /// ```
 /// use misalloc::{cost_budget, Mixture};
@@ -194,78 +199,79 @@ pub fn cost_budget<const N: usize, F: Float>(
         return Err(Error::InvalidBudget);
     }
     check_costs(costs)?;
-    if budget == F::ZERO {
-        // Nothing to spend. Not left to `0 / unit_cost`, which is NaN when
-        // `Σ α_i c_i` underflows to 0 (subnormal costs).
-        return Ok([0; N]);
-    }
     let alpha = mixture.as_array();
-    let unit_cost = alpha.iter().zip(costs).fold(F::ZERO, |s, (&a, &c)| s + a * c);
-    let samples = budget / unit_cost;
+    // Everything below is scaled by 2^(2 SUBNORMAL_SHIFT), so that the
+    // products α_k c_k and α_i C are integers.
+    let shift = F::SUBNORMAL_SHIFT;
+    let mut unit = F::COST_ZERO;
+    for (&a, &c) in alpha.iter().zip(costs) {
+        exact::add_product(unit.as_mut(), a, c);
+    }
     let mut counts = [0u32; N];
-    let mut remainders = [F::ZERO; N];
+    let mut remainders: [Option<u64>; N] = [None; N];
     for ((n, r), &a) in counts.iter_mut().zip(remainders.iter_mut()).zip(alpha) {
-        let quota = a * samples;
-        if quota.is_nan() || quota >= F::from_u64(1 << 32) {
-            return Err(Error::BudgetTooLarge);
-        }
-        let whole = quota.floor();
-        *n = whole.to_u32();
-        *r = quota - whole;
+        let mut quota = F::COST_ZERO;
+        exact::add_product(quota.as_mut(), a, budget);
+        // `Σ α_k c_k > 0` (some α_k, and every c_k, is positive), so there is
+        // no share only for a quota of at least 2^32.
+        let share = exact::divide(quota.as_mut(), unit.as_mut(), true).ok_or(Error::BudgetTooLarge)?;
+        *n = share.whole;
+        *r = (!share.exact).then_some(share.key);
     }
-    // Rounding of the quotas can overshoot the budget by a few ulps; each step
-    // removes one sample from the technique furthest above its quota.
+    // What the floors leave of the budget, never negative (see above).
+    let mut left = F::COST_ZERO;
+    exact::add_scaled(left.as_mut(), budget, 1, shift);
+    for (&n, &c) in counts.iter().zip(costs) {
+        exact::sub_scaled(left.as_mut(), c, u64::from(n), shift);
+    }
+    // One more sample each, largest remainder first, while it still fits.
     for _ in 0..N {
-        if spent(&counts, costs) <= budget {
-            break;
-        }
-        let over = remainders
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| counts.get(*i).is_some_and(|n| *n > 0))
-            .fold(None, |best: Option<(usize, F)>, (i, &r)| match best {
-                Some((_, b)) if b <= r => best,
-                _ => Some((i, r)),
-            });
-        if let Some((i, _)) = over {
-            if let (Some(n), Some(r)) = (counts.get_mut(i), remainders.get_mut(i)) {
-                *n = n.saturating_sub(1);
-                *r += F::ONE;
+        let Some(i) = largest(&remainders) else { break };
+        if let (Some(n), Some(r), Some(&c)) = (counts.get_mut(i), remainders.get_mut(i), costs.get(i)) {
+            *r = None;
+            if *n < u32::MAX {
+                if exact::sub_scaled(left.as_mut(), c, 1, shift) {
+                    // It does not fit: put the budget back as it was.
+                    exact::add_scaled(left.as_mut(), c, 1, shift);
+                } else {
+                    *n = n.saturating_add(1);
+                }
             }
-        }
-    }
-    if spent(&counts, costs) > budget {
-        return Err(Error::BudgetTooLarge);
-    }
-    // Add single samples, largest remainder first, while they still fit.
-    for _ in 0..N {
-        let mut best: Option<usize> = None;
-        let mut best_remainder = F::ZERO;
-        for (i, &r) in remainders.iter().enumerate() {
-            if r > F::ZERO && (best.is_none() || r > best_remainder) {
-                best = Some(i);
-                best_remainder = r;
-            }
-        }
-        let Some(i) = best else { break };
-        if let Some(r) = remainders.get_mut(i) {
-            *r = F::ZERO;
-        }
-        let mut trial = counts;
-        if let Some(n) = trial.get_mut(i) {
-            *n = n.saturating_add(1);
-        }
-        if spent(&trial, costs) <= budget {
-            counts = trial;
         }
     }
     Ok(counts)
 }
 
-/// `Σ N_i c_i`, summed in index order.
-pub fn spent<const N: usize, F: Float>(counts: &[u32; N], costs: &[F; N]) -> F {
-    counts
+/// The index of the largest remainder (ties to the lower index), if any.
+fn largest<const N: usize>(remainders: &[Option<u64>; N]) -> Option<usize> {
+    remainders
         .iter()
-        .zip(costs)
-        .fold(F::ZERO, |s, (&n, &c)| s + F::from_u32(n) * c)
+        .enumerate()
+        .fold(None, |best: Option<(usize, u64)>, (i, r)| match (best, *r) {
+            (Some((_, b)), Some(r)) if r > b => Some((i, r)),
+            (None, Some(r)) => Some((i, r)),
+            _ => best,
+        })
+        .map(|(i, _)| i)
+}
+
+/// `Σ N_i c_i`: the exact sum rounded to the nearest `F` (ties to even, `+∞`
+/// beyond the largest finite value). Rounding is monotone, so the counts of
+/// [`cost_budget`], whose exact cost is at most the budget, have
+/// `spent(&counts, costs) ≤ C` too.
+///
+/// With a cost that is NaN, infinite or negative, the sum is taken in `F` in
+/// index order instead, NaN and `±∞` propagating as in float arithmetic.
+pub fn spent<const N: usize, F: Float>(counts: &[u32; N], costs: &[F; N]) -> F {
+    if costs.iter().any(|c| !(c.is_finite() && *c >= F::ZERO)) {
+        return counts
+            .iter()
+            .zip(costs)
+            .fold(F::ZERO, |s, (&n, &c)| s + F::from_u32(n) * c);
+    }
+    let mut total = F::COST_ZERO;
+    for (&n, &c) in counts.iter().zip(costs) {
+        exact::add_scaled(total.as_mut(), c, u64::from(n), 0);
+    }
+    exact::to_float(total.as_ref(), F::SUBNORMAL_SHIFT)
 }

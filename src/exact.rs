@@ -5,8 +5,8 @@
 //! integer `m · 2^s` with `m < 2^53`. Sums of such values, and of their products
 //! with counts or with other floats, are held exactly as fixed-width unsigned
 //! integers of `u64` limbs (little-endian) on the stack, sized by
-//! [`Float::QuotaLimbs`] so that nothing a valid mixture produces reaches the
-//! top limb. Quotients are known to be below
+//! [`Float::QuotaLimbs`] and [`Float::CostLimbs`] so that nothing a valid
+//! mixture produces reaches the top limb. Quotients are known to be below
 //! `2^32` (or reported as not), so a division is a fixed number of
 //! shift-and-subtract steps over the limbs that are not zero.
 
@@ -30,6 +30,21 @@ pub(crate) fn fixed<F: Float>(x: F) -> (u64, u32) {
 pub(crate) fn add_scaled<F: Float>(w: &mut [u64], x: F, k: u64, extra: u32) {
     let (m, s) = fixed(x);
     add_shifted(w, u128::from(m).wrapping_mul(u128::from(k)), s.saturating_add(extra));
+}
+
+/// `w += x · y · 2^(2 SUBNORMAL_SHIFT)`.
+pub(crate) fn add_product<F: Float>(w: &mut [u64], x: F, y: F) {
+    let (mx, sx) = fixed(x);
+    let (my, sy) = fixed(y);
+    add_shifted(w, u128::from(mx).wrapping_mul(u128::from(my)), sx.saturating_add(sy));
+}
+
+/// `w −= x · k · 2^SUBNORMAL_SHIFT · 2^extra`; true if that went below zero
+/// (then `w` holds the difference modulo the width, and adding the same value
+/// back restores it).
+pub(crate) fn sub_scaled<F: Float>(w: &mut [u64], x: F, k: u64, extra: u32) -> bool {
+    let (m, s) = fixed(x);
+    sub_shifted(w, u128::from(m).wrapping_mul(u128::from(k)), s.saturating_add(extra))
 }
 
 /// A quotient `q = a / d` below `2^32`: its integer part, the first 64 bits of
@@ -82,6 +97,46 @@ pub(crate) fn divide(x: &mut [u64], d: &mut [u64], fraction: bool) -> Option<Sha
     Some(Share { whole, key, exact })
 }
 
+/// The float nearest to `w · 2^-scale` (ties to even), `+∞` beyond the largest.
+/// `scale` must be at least `SUBNORMAL_SHIFT`.
+pub(crate) fn to_float<F: Float>(w: &[u64], scale: u32) -> F {
+    let top = bit_length(w);
+    if top == 0 {
+        return F::ZERO;
+    }
+    let precision = F::FRACTION_BITS.saturating_add(1);
+    // The result's ulp is 2^(cut − scale): `precision` bits below the top bit,
+    // or the subnormal ulp 2^-SUBNORMAL_SHIFT, whichever is coarser.
+    let mut cut = top
+        .saturating_sub(precision)
+        .max(scale.saturating_sub(F::SUBNORMAL_SHIFT));
+    let mut m = bits_at(w, cut) & low_mask(precision);
+    if cut > 0 {
+        let below = cut.saturating_sub(1);
+        let half = bits_at(w, below) & 1 == 1;
+        if half && (any_below(w, below) || m & 1 == 1) {
+            m = m.saturating_add(1);
+            if m == bit(precision) {
+                m = bit(F::FRACTION_BITS);
+                cut = cut.saturating_add(1);
+            }
+        }
+    }
+    let field = if m >= bit(F::FRACTION_BITS) {
+        u64::from(
+            cut.saturating_add(F::SUBNORMAL_SHIFT)
+                .saturating_add(1)
+                .saturating_sub(scale),
+        )
+    } else {
+        0
+    };
+    if field >= exponent_mask::<F>() {
+        return F::INFINITY;
+    }
+    F::from_bits64(field.checked_shl(F::FRACTION_BITS).unwrap_or(0) | (m & low_mask(F::FRACTION_BITS)))
+}
+
 /// The exponent field's mask, `2^(bits) − 1` (2047 for `f64`, 255 for `f32`):
 /// twice the bias plus one, the bias being `SUBNORMAL_SHIFT − FRACTION_BITS + 1`.
 fn exponent_mask<F: Float>() -> u64 {
@@ -112,9 +167,45 @@ fn highest(w: &[u64]) -> usize {
     w.iter().rposition(|&limb| limb != 0).map_or(0, |i| i.saturating_add(1))
 }
 
+/// The number of significant bits.
+fn bit_length(w: &[u64]) -> u32 {
+    match w.iter().rposition(|&limb| limb != 0) {
+        Some(i) => {
+            let limbs = u32::try_from(i).unwrap_or(u32::MAX);
+            let top = w.get(i).copied().unwrap_or(0);
+            limbs
+                .saturating_mul(64)
+                .saturating_add(64u32.saturating_sub(top.leading_zeros()))
+        }
+        None => 0,
+    }
+}
+
 /// `(limb index, bit within the limb)` of bit position `pos`.
 fn position(pos: u32) -> (usize, u32) {
     (usize::try_from(pos / 64).unwrap_or(usize::MAX), pos % 64)
+}
+
+/// The 64 bits of `w` from bit position `pos` up (zeros beyond the top).
+fn bits_at(w: &[u64], pos: u32) -> u64 {
+    let (i, b) = position(pos);
+    let low = w.get(i).copied().unwrap_or(0).checked_shr(b).unwrap_or(0);
+    let high = match b {
+        0 => 0,
+        _ => w
+            .get(i.saturating_add(1))
+            .copied()
+            .unwrap_or(0)
+            .checked_shl(64u32.saturating_sub(b))
+            .unwrap_or(0),
+    };
+    low | high
+}
+
+/// Whether any bit below position `pos` is set.
+fn any_below(w: &[u64], pos: u32) -> bool {
+    let (i, b) = position(pos);
+    w.iter().take(i).any(|&limb| limb != 0) || w.get(i).is_some_and(|&limb| limb & low_mask(b) != 0)
 }
 
 /// `w += v · 2^shift`, modulo the width.
@@ -132,6 +223,24 @@ fn add_shifted(w: &mut [u64], v: u128, shift: u32) {
         *limb = sum;
         carry = c1 || c2;
     }
+}
+
+/// `w −= v · 2^shift`, modulo the width; true on a borrow out of the top.
+fn sub_shifted(w: &mut [u64], v: u128, shift: u32) -> bool {
+    let (start, b) = position(shift);
+    let parts = spread(v, b);
+    let mut borrow = false;
+    for (k, limb) in w.iter_mut().skip(start).enumerate() {
+        let part = parts.get(k).copied();
+        if part.is_none() && !borrow {
+            return false;
+        }
+        let (diff, b1) = limb.overflowing_sub(part.unwrap_or(0));
+        let (diff, b2) = diff.overflowing_sub(u64::from(borrow));
+        *limb = diff;
+        borrow = b1 || b2;
+    }
+    borrow || parts.iter().skip(w.len().saturating_sub(start)).any(|&p| p != 0)
 }
 
 /// `v · 2^b` (`b < 64`) as three limbs.
@@ -212,5 +321,38 @@ mod tests {
         let mut x = [u64::MAX, 0];
         let share = divide(&mut x, &mut [0, 1], false).map(|s| (s.whole, s.exact));
         assert_eq!(share, Some((0, false)));
+    }
+
+    #[test]
+    fn to_float_rounds_to_nearest_even() {
+        let mut w = [0u64; 51];
+        add_shifted(&mut w, 3, 1074);
+        assert_eq!(to_float::<f64>(&w, 1074), 3.0);
+        let mut w = [0u64; 51];
+        add_shifted(&mut w, (1 << 53) + 1, 1074); // 2^53 + 1: a tie, to even
+        assert_eq!(to_float::<f64>(&w, 1074), 9_007_199_254_740_992.0);
+        add_shifted(&mut w, 1, 0); // just above the tie
+        assert_eq!(to_float::<f64>(&w, 1074), 9_007_199_254_740_994.0);
+        let mut w = [0u64; 8];
+        add_shifted(&mut w, 1, 0);
+        assert_eq!(to_float::<f32>(&w, 149), f32::from_bits(1));
+        let mut w = [0u64; 8];
+        add_shifted(&mut w, u128::MAX, 300);
+        assert_eq!(to_float::<f32>(&w, 149), f32::INFINITY);
+        let mut w = [0u64; 4];
+        add_shifted(&mut w, 1, 0);
+        assert_eq!(to_float::<f32>(&w, 150), 0.0); // half the smallest subnormal: to even
+        add_shifted(&mut w, 2, 0);
+        assert_eq!(to_float::<f32>(&w, 150), f32::from_bits(2)); // 1.5 ulp: to even
+    }
+
+    #[test]
+    fn subtraction_reports_a_borrow_and_can_be_undone() {
+        let mut w = [5u64, 0];
+        assert!(!sub_shifted(&mut w, 5, 0));
+        assert_eq!(w, [0, 0]);
+        assert!(sub_shifted(&mut w, 1, 64));
+        add_shifted(&mut w, 1, 64);
+        assert_eq!(w, [0, 0]);
     }
 }

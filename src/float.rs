@@ -124,9 +124,19 @@ pub trait Float:
     /// Zero [`Float::QuotaLimbs`].
     #[doc(hidden)]
     const QUOTA_ZERO: Self::QuotaLimbs;
+    /// Room for an exact `Σ_k α_k c_k · 2^(2 SUBNORMAL_SHIFT)` shifted by 33
+    /// bits, or `Σ_k N_k c_k · 2^SUBNORMAL_SHIFT`: 51 limbs for `f64`, 8 for `f32`.
+    #[doc(hidden)]
+    type CostLimbs: Copy + AsRef<[u64]> + AsMut<[u64]>;
+    /// Zero [`Float::CostLimbs`].
+    #[doc(hidden)]
+    const COST_ZERO: Self::CostLimbs;
     /// The bit pattern, in the low bits of a `u64`.
     #[doc(hidden)]
     fn to_bits64(self) -> u64;
+    /// The float of a bit pattern in the low bits of a `u64` (the rest ignored).
+    #[doc(hidden)]
+    fn from_bits64(bits: u64) -> Self;
 }
 
 impl Float for f64 {
@@ -195,8 +205,13 @@ impl Float for f64 {
     const SUBNORMAL_SHIFT: u32 = 1074;
     type QuotaLimbs = [u64; 18];
     const QUOTA_ZERO: [u64; 18] = [0; 18];
+    type CostLimbs = [u64; 51];
+    const COST_ZERO: [u64; 51] = [0; 51];
     fn to_bits64(self) -> u64 {
         self.to_bits()
+    }
+    fn from_bits64(bits: u64) -> Self {
+        f64::from_bits(bits)
     }
 }
 
@@ -278,8 +293,13 @@ impl Float for f32 {
     const SUBNORMAL_SHIFT: u32 = 149;
     type QuotaLimbs = [u64; 4];
     const QUOTA_ZERO: [u64; 4] = [0; 4];
+    type CostLimbs = [u64; 8];
+    const COST_ZERO: [u64; 8] = [0; 8];
     fn to_bits64(self) -> u64 {
         u64::from(self.to_bits())
+    }
+    fn from_bits64(bits: u64) -> Self {
+        f32::from_bits(bits as u32)
     }
 }
 

@@ -7,9 +7,9 @@
 //! Cases follow `PROPTEST_CASES` (default 256). The RNG seed is fixed unless
 //! `PROPTEST_RNG_SEED` is set, so a run is deterministic.
 
-use misalloc::{sample_budget, Float, Mixture};
+use misalloc::{cost_budget, sample_budget, spent, Error, Float, Mixture};
 use num_rational::BigRational;
-use num_traits::{ToPrimitive, Zero};
+use num_traits::{Signed, ToPrimitive, Zero};
 use proptest::prelude::*;
 use proptest::strategy::BoxedStrategy;
 use proptest::test_runner::{FileFailurePersistence, RngSeed};
@@ -45,13 +45,20 @@ fn proptest_config() -> ProptestConfig {
 trait Exact: Float {
     /// The value as an `f64` (exact for both types).
     fn wide(self) -> f64;
+    /// The neighbouring floats of a positive finite value: `(below, above)`.
+    fn neighbours(self) -> (Self, Self);
     /// Non-negative finite weights for `Mixture::from_weights`.
     fn weight() -> BoxedStrategy<Self>;
+    /// Positive finite costs.
+    fn cost() -> BoxedStrategy<Self>;
 }
 
 impl Exact for f64 {
     fn wide(self) -> f64 {
         self
+    }
+    fn neighbours(self) -> (Self, Self) {
+        (f64::from_bits(self.to_bits() - 1), f64::from_bits(self.to_bits() + 1))
     }
     fn weight() -> BoxedStrategy<Self> {
         prop_oneof![
@@ -63,11 +70,24 @@ impl Exact for f64 {
         ]
         .boxed()
     }
+    fn cost() -> BoxedStrategy<Self> {
+        prop_oneof![
+            4 => 0.01..100.0f64,
+            2 => Just(1.0),
+            2 => (-12.0..12.0f64).prop_map(|e| 10f64.powf(e)),
+            1 => (-300.0..300.0f64).prop_map(|e| 10f64.powf(e)),
+            1 => (1u64..0x7ff0_0000_0000_0000).prop_map(f64::from_bits),
+        ]
+        .boxed()
+    }
 }
 
 impl Exact for f32 {
     fn wide(self) -> f64 {
         f64::from(self)
+    }
+    fn neighbours(self) -> (Self, Self) {
+        (f32::from_bits(self.to_bits() - 1), f32::from_bits(self.to_bits() + 1))
     }
     fn weight() -> BoxedStrategy<Self> {
         prop_oneof![
@@ -78,6 +98,17 @@ impl Exact for f32 {
             1 => (1u32..0x7f80_0000).prop_map(f32::from_bits),
         ]
         .prop_filter("finite", |w| w.is_finite())
+        .boxed()
+    }
+    fn cost() -> BoxedStrategy<Self> {
+        prop_oneof![
+            4 => 0.01..100.0f32,
+            2 => Just(1.0),
+            2 => (-12.0..12.0f32).prop_map(|e| 10f32.powf(e)),
+            1 => (-40.0..38.0f32).prop_map(|e| 10f32.powf(e)),
+            1 => (1u32..0x7f80_0000).prop_map(f32::from_bits),
+        ]
+        .prop_filter("finite and positive", |c| c.is_finite() && *c > 0.0)
         .boxed()
     }
 }
@@ -150,6 +181,30 @@ fn minimum() -> impl Strategy<Value = u32> {
         Just(u32::MAX / 8),
         Just(u32::MAX / 3)
     ]
+}
+
+fn costs<const N: usize, F: Exact>() -> impl Strategy<Value = [F; N]> {
+    proptest::array::uniform::<_, N>(F::cost())
+}
+
+/// Cost budgets as a number of mixture samples times the unit cost (rounded
+/// to `F`), so that both sides of the `u32` limit are reached, or arbitrary.
+fn cost_case<const N: usize, F: Exact>() -> impl Strategy<Value = (Mixture<N, F>, [F; N], F)> {
+    let samples = prop_oneof![
+        1 => Just(0.0),
+        2 => 0.0..20.0f64,
+        3 => (0.0..11.0f64).prop_map(|e| 10f64.powf(e)),
+        1 => 4_294_967_000.0..4_294_967_296.0f64,
+        1 => Just(4_294_967_295.0),
+        1 => (-1e-6..1e-6f64).prop_map(|d| 4_294_967_296.0 * (1.0 + d)),
+    ];
+    let arbitrary = prop_oneof![F::cost(), Just(F::ZERO)];
+    (mixture::<N, F>(), costs::<N, F>(), samples, arbitrary, 0..4u8).prop_map(|(m, c, t, any, pick)| {
+        let unit: f64 = m.as_array().iter().zip(&c).map(|(a, c)| a.wide() * c.wide()).sum();
+        let budget = if pick == 0 { any } else { F::from_f64(t * unit) };
+        let budget = if budget.is_finite() { budget } else { F::MAX };
+        (m, c, budget)
+    })
 }
 
 // ---------------------------------------------------------------------------
@@ -317,11 +372,118 @@ fn sample_budget_quota_is_renormalised_and_exact() {
 }
 
 // ---------------------------------------------------------------------------
+// cost_budget and spent
+// ---------------------------------------------------------------------------
+
+/// `spent` is the exact `Σ N_i c_i` rounded to the nearest float.
+fn check_spent<const N: usize, F: Exact>(counts: &[u32; N], costs: &[F; N]) -> Result<(), TestCaseError> {
+    let exact = sum(counts.iter().zip(costs).map(|(&n, &c)| int(u64::from(n)) * rat(c)));
+    let got = spent(counts, costs);
+    if exact.is_zero() {
+        prop_assert!(got == F::ZERO, "spent {got:?} for a zero sum");
+        return Ok(());
+    }
+    if !got.is_finite() {
+        // Only a sum beyond the largest float rounds to infinity.
+        prop_assert!(exact > rat(F::MAX), "spent is {got:?} for {exact}");
+        return Ok(());
+    }
+    let (below, above) = got.neighbours();
+    let error = (rat(got) - &exact).abs();
+    prop_assert!(
+        error <= (rat(below) - &exact).abs(),
+        "{got:?} is not the nearest float to {exact}"
+    );
+    if above.is_finite() {
+        prop_assert!(
+            error <= (rat(above) - &exact).abs(),
+            "{got:?} is not the nearest float to {exact}"
+        );
+    }
+    Ok(())
+}
+
+/// `cost_budget`: with `T = C / Σ α_k c_k` (exact), `Σ N_i c_i ≤ C` exactly,
+/// `|N_i − α_i T| < 1` for every technique, a count below its quota could not
+/// take one more sample within the budget (or is `u32::MAX`), and
+/// `BudgetTooLarge` exactly when some quota is at least `2^32`.
+fn check_cost_budget<const N: usize, F: Exact>(
+    m: &Mixture<N, F>,
+    costs: &[F; N],
+    budget: F,
+) -> Result<(), TestCaseError> {
+    let alpha: Vec<BigRational> = m.as_array().iter().map(|&a| rat(a)).collect();
+    let c: Vec<BigRational> = costs.iter().map(|&c| rat(c)).collect();
+    let cap = rat(budget);
+    let unit = sum(alpha.iter().zip(&c).map(|(a, c)| a * c));
+    let quota: Vec<BigRational> = alpha.iter().map(|a| a * &cap / &unit).collect();
+    let limit = int(1 << 32);
+    match cost_budget(m, costs, budget) {
+        Ok(counts) => {
+            let used = sum(counts.iter().zip(&c).map(|(&n, c)| int(u64::from(n)) * c));
+            prop_assert!(used <= cap, "{counts:?} spends {used} > {cap}");
+            for i in 0..N {
+                prop_assert!(
+                    within_one(u64::from(counts[i]), &quota[i]),
+                    "technique {i}: {counts:?} for quotas {:?}",
+                    quota.iter().map(|q| q.to_f64()).collect::<Vec<_>>()
+                );
+                if int(u64::from(counts[i])) < quota[i] && counts[i] < u32::MAX {
+                    prop_assert!(
+                        &used + &c[i] > cap,
+                        "technique {i}: {counts:?} below quota {}, yet one more fits",
+                        quota[i].to_f64().unwrap()
+                    );
+                }
+            }
+            prop_assert!(spent(&counts, costs) <= budget, "spent() above the budget");
+            check_spent(&counts, costs)?;
+        }
+        Err(e) => {
+            prop_assert_eq!(e, Error::BudgetTooLarge);
+            prop_assert!(
+                quota.iter().any(|q| *q >= limit),
+                "refused quotas {:?}",
+                quota.iter().map(|q| q.to_f64()).collect::<Vec<_>>()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The reported case: every count fits, yet `f32` gave `BudgetTooLarge`.
+#[test]
+fn f32_cost_budget_fits_when_every_count_fits() {
+    let m = Mixture::<4, f32>::from_weights([0.2813532, 2.8663532e-9, 0.4185263, 0.30012044]).unwrap();
+    let costs = [124.26991, 10.681468, 1.0, 8.032377];
+    let budget = 4.9761546e9;
+    let counts = cost_budget(&m, &costs, budget).expect("every count fits a u32");
+    check_cost_budget(&m, &costs, budget).unwrap();
+    assert!(counts.iter().all(|&n| n < u32::MAX));
+}
+
+/// A budget the floors spend exactly is spent exactly, in both types.
+#[test]
+fn cost_budget_spends_an_exact_budget_exactly() {
+    let m = Mixture::<2, f32>::from_weights([0.5, 0.5]).unwrap();
+    assert_eq!(cost_budget(&m, &[1.0, 3.0], 100.0), Ok([25, 25]));
+    assert_eq!(cost_budget(&m, &[1.0, 1.0], 3.0), Ok([2, 1]));
+    let m = Mixture::<2, f64>::from_weights([0.5, 0.5]).unwrap();
+    assert_eq!(cost_budget(&m, &[1.0, 3.0], 100.0), Ok([25, 25]));
+    // Counts near 2^31: f32 resolves 256 samples there, the budget still one.
+    let m = Mixture::<2, f32>::from_weights([1.0, 1.0]).unwrap();
+    let counts = cost_budget(&m, &[1.0, 1.0], 4.0e9).unwrap();
+    assert_eq!(counts, [2_000_000_000; 2]);
+    check_cost_budget(&m, &[1.0, 1.0], 4.0e9).unwrap();
+    check_cost_budget(&m, &[1.0, 3.0], 4.0e9).unwrap();
+}
+
+// ---------------------------------------------------------------------------
 // Properties, for f32 and f64 and N ∈ {1, 2, 3, 8}
 // ---------------------------------------------------------------------------
 
 macro_rules! properties {
-    ($($n:literal $float:ident: $sample:ident;)*) => {
+    ($($n:literal $float:ident: $sample:ident, $cost:ident, $spent:ident;)*) => {
         proptest! {
             #![proptest_config(proptest_config())]
             $(
@@ -329,18 +491,32 @@ macro_rules! properties {
                 fn $sample(m in mixture::<$n, $float>(), b in sample_budget_value(), min in minimum()) {
                     check_sample_budget(&m, b, min)?;
                 }
+
+                #[test]
+                fn $cost((m, c, b) in cost_case::<$n, $float>()) {
+                    check_cost_budget(&m, &c, b)?;
+                }
+
+                #[test]
+                fn $spent(
+                    counts in proptest::array::uniform::<_, $n>(prop_oneof![0u32..100, any::<u32>()]),
+                    c in costs::<$n, $float>(),
+                ) {
+                    check_spent(&counts, &c)?;
+                }
+
             )*
         }
     };
 }
 
 properties! {
-    1 f32: sample_budget_is_exact_f32_1;
-    2 f32: sample_budget_is_exact_f32_2;
-    3 f32: sample_budget_is_exact_f32_3;
-    8 f32: sample_budget_is_exact_f32_8;
-    1 f64: sample_budget_is_exact_f64_1;
-    2 f64: sample_budget_is_exact_f64_2;
-    3 f64: sample_budget_is_exact_f64_3;
-    8 f64: sample_budget_is_exact_f64_8;
+    1 f32: sample_budget_is_exact_f32_1, cost_budget_is_exact_f32_1, spent_is_rounded_exact_sum_f32_1;
+    2 f32: sample_budget_is_exact_f32_2, cost_budget_is_exact_f32_2, spent_is_rounded_exact_sum_f32_2;
+    3 f32: sample_budget_is_exact_f32_3, cost_budget_is_exact_f32_3, spent_is_rounded_exact_sum_f32_3;
+    8 f32: sample_budget_is_exact_f32_8, cost_budget_is_exact_f32_8, spent_is_rounded_exact_sum_f32_8;
+    1 f64: sample_budget_is_exact_f64_1, cost_budget_is_exact_f64_1, spent_is_rounded_exact_sum_f64_1;
+    2 f64: sample_budget_is_exact_f64_2, cost_budget_is_exact_f64_2, spent_is_rounded_exact_sum_f64_2;
+    3 f64: sample_budget_is_exact_f64_3, cost_budget_is_exact_f64_3, spent_is_rounded_exact_sum_f64_3;
+    8 f64: sample_budget_is_exact_f64_8, cost_budget_is_exact_f64_8, spent_is_rounded_exact_sum_f64_8;
 }

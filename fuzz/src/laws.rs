@@ -126,8 +126,14 @@ pub fn cost_budget_checked<const N: usize>(m: &Mixture<N>, costs: &[f64; N], bud
         Ok(counts) => {
             let used = spent(&counts, costs);
             assert!(used <= budget, "spent {used:e} > budget {budget:e}: {counts:?}");
+            // spent() is the exact Σ N_i c_i rounded once; the index-order sum
+            // here is within (N + 1) u of that sum, the rounding within u.
             let sum = counts.iter().zip(costs).fold(0.0, |s, (&n, c)| s + f64::from(n) * c);
-            assert_eq!(sum.to_bits(), used.to_bits(), "spent() is not Σ N_i c_i in index order");
+            let tol = (N as f64 + 2.0) * f64::EPSILON * sum;
+            assert!(
+                (used - sum).abs() <= tol,
+                "spent() is not Σ N_i c_i: {used:e}, index order {sum:e}"
+            );
             for (i, &n) in counts.iter().enumerate() {
                 let q = quota(i);
                 let tol = check::simplex_tolerance(N) * q.abs().max(1.0);
