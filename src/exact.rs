@@ -26,6 +26,20 @@ pub(crate) fn fixed<F: Float>(x: F) -> (u64, u32) {
     }
 }
 
+/// `⌊α · 2^62⌋`, saturated to `u64` (`α ≤ 1` gives at most `2^62`).
+pub(crate) fn weight62<F: Float>(alpha: F) -> u64 {
+    let (m, s) = fixed(alpha);
+    let up = s.saturating_add(62);
+    if up >= F::SUBNORMAL_SHIFT {
+        let scaled = u128::from(m)
+            .checked_shl(up.saturating_sub(F::SUBNORMAL_SHIFT))
+            .unwrap_or(u128::MAX);
+        u64::try_from(scaled).unwrap_or(u64::MAX)
+    } else {
+        m.checked_shr(F::SUBNORMAL_SHIFT.saturating_sub(up)).unwrap_or(0)
+    }
+}
+
 /// `w += x · k · 2^SUBNORMAL_SHIFT · 2^extra`.
 pub(crate) fn add_scaled<F: Float>(w: &mut [u64], x: F, k: u64, extra: u32) {
     let (m, s) = fixed(x);
@@ -302,6 +316,12 @@ mod tests {
         assert_eq!(fixed(1.0f32), (1 << 23, 126));
         assert_eq!(fixed(f32::from_bits(3)), (3, 0));
         assert_eq!(fixed(0.0f32), (0, 0));
+        assert_eq!(weight62(1.0f64), 1 << 62);
+        assert_eq!(weight62(0.5f32), 1 << 61);
+        assert_eq!(weight62(1e-30f64), 0);
+        assert_eq!(weight62(libm::ldexp(1.0, -62)), 1);
+        assert_eq!(weight62(libm::ldexpf(1.0, -62) * 3.0), 3);
+        assert_eq!(weight62(1.0f64 / 3.0), 1_537_228_672_809_129_216);
     }
 
     #[test]

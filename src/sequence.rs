@@ -1,18 +1,32 @@
 //! A deterministic technique sequence that needs no random numbers (SPEC §5).
 
+use crate::exact;
 use crate::float::Float;
 use crate::mixture::Mixture;
 
-/// An endless sequence of techniques whose prefix counts track `α t`: after `t`
-/// steps technique `i` has been chosen `n_i(t)` times with `|n_i(t) − α_i t| < 1`.
+/// An endless sequence of techniques whose prefix counts track the mixture:
+/// after `t` steps technique `i` has been chosen `n_i(t)` times with
+/// `|n_i(t) − β_i t| < 1`, exactly, for every `t` the `u64` step counter
+/// reaches before it saturates, in `f32` as in `f64`.
+///
+/// `β` is the mixture quantised to 62 bits: `β_i = w_i / W` with
+/// `w_i = ⌊α_i · 2^62⌋` (exact: the stored `α_i` times a power of two,
+/// truncated) and `W = Σ_k w_k` (about `2^62`). It is within `N / W` of the
+/// normalised weights, `|β_i − α_i / Σ_k α_k| < N / W ≈ N · 2^-62`, so
+/// `|n_i(t) − α_i t / Σ_k α_k| < 1 + N t / W`, the extra term below one sample
+/// for `t` up to about `2^62 / N`. (The stored `α` sums to 1 only within a few
+/// ulps of the float type, about `N · 2^-24` in `f32`, which is why the bound
+/// is stated for `β`, normalised exactly, rather than for the raw `α_i t`.) A technique with `α_i < 2^-62` (so `w_i = 0`), in
+/// particular one with `α_i = 0`, is never chosen.
 ///
 /// Each step chooses, among the techniques still below their quota
-/// (`n_i < α_i (t + 1)`), the one with the earliest deadline `(n_i + 1) / α_i`
-/// (ties to the lower index); this is the earliest-deadline-first solution of
-/// Tijdeman's chairman assignment problem. The upper bound `n_i − α_i t < 1`
-/// follows from the eligibility test; the lower bound is what the deadline
-/// order buys, and the property tests check both. A technique with `α_i = 0` is
-/// never chosen. Each step takes time linear in `N`.
+/// (`n_i W < w_i (t + 1)`), the one with the earliest deadline
+/// `(n_i + 1) / w_i` (`(n_i + 1) w_j < (n_j + 1) w_i`; ties to the lower index),
+/// in exact `u128` integer arithmetic; this is the earliest-deadline-first
+/// solution of Tijdeman's chairman assignment problem. The upper bound
+/// `n_i − β_i t < 1` follows from the eligibility test; the lower bound is what
+/// the deadline order buys, and the tests check both exactly at every step
+/// (for 10^8 steps in `f32` and in `f64`). Each step takes time linear in `N`.
 ///
 /// ```
 /// use misalloc::{Mixture, TechniqueSequence};
@@ -61,26 +75,28 @@ impl<const N: usize, F: Float> TechniqueSequence<N, F> {
 
     /// The next technique.
     pub fn next_technique(&mut self) -> usize {
-        let horizon = F::from_u64(self.steps.saturating_add(1));
-        let alpha = self.mixture.as_array();
-        let mut best: Option<(usize, F)> = None;
-        let mut fallback: Option<(usize, F)> = None;
-        for (i, (&a, &n)) in alpha.iter().zip(&self.counts).enumerate() {
-            if a <= F::ZERO {
+        let weights = self.mixture.as_array().map(exact::weight62);
+        // W ≤ 2^62 Σ α_k < 2^64 for a valid mixture, so every product below
+        // (a u64 times a u64, or times t + 1 ≤ 2^64) fits a u128.
+        let total = u128::from(weights.iter().fold(0u64, |s, &w| s.saturating_add(w)));
+        let horizon = u128::from(self.steps).wrapping_add(1);
+        let mut best: Option<(usize, u128, u128)> = None;
+        for (i, (&w, &n)) in weights.iter().zip(&self.counts).enumerate() {
+            let (w, n) = (u128::from(w), u128::from(n));
+            // Below its quota: n_i < β_i (t + 1). Never true for w_i = 0.
+            if n.wrapping_mul(total) >= w.wrapping_mul(horizon) {
                 continue;
             }
-            let deadline = (F::from_u64(n) + F::ONE) / a;
-            let earlier = |slot: &Option<(usize, F)>| slot.is_none_or(|(_, d)| deadline < d);
-            if earlier(&fallback) {
-                fallback = Some((i, deadline));
-            }
-            if F::from_u64(n) < a * horizon && earlier(&best) {
-                best = Some((i, deadline));
+            // Deadline (n_i + 1) / w_i earlier than the best so far.
+            let next = n.wrapping_add(1);
+            if best.is_none_or(|(_, bn, bw)| next.wrapping_mul(bw) < bn.wrapping_mul(w)) {
+                best = Some((i, next, w));
             }
         }
-        // Rounding can leave no technique strictly below its quota; the earliest
-        // deadline overall is then the right choice.
-        let chosen = best.or(fallback).map_or(0, |(i, _)| i);
+        // Some technique is always below its quota: Σ n_i = t (one count per
+        // step), so Σ n_i W = t W < (t + 1) W = Σ w_i (t + 1), and some i has
+        // n_i W < w_i (t + 1). The fallback is never taken.
+        let chosen = best.map_or(0, |(i, _, _)| i);
         if let Some(n) = self.counts.get_mut(chosen) {
             *n = n.saturating_add(1);
         }

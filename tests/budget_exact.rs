@@ -1,4 +1,5 @@
-//! Exact checks of the integer budgets, in `f32` and in `f64`.
+//! Exact checks of the integer budgets and of the deterministic technique
+//! sequence, in `f32` and in `f64`.
 //!
 //! Every claim is checked in exact arithmetic: each float converted exactly to
 //! a rational (`f32` through `f64`, which is exact), never against a float
@@ -7,7 +8,7 @@
 //! Cases follow `PROPTEST_CASES` (default 256). The RNG seed is fixed unless
 //! `PROPTEST_RNG_SEED` is set, so a run is deterministic.
 
-use misalloc::{cost_budget, sample_budget, spent, Error, Float, Mixture};
+use misalloc::{cost_budget, sample_budget, spent, Error, Float, Mixture, TechniqueSequence};
 use num_rational::BigRational;
 use num_traits::{Signed, ToPrimitive, Zero};
 use proptest::prelude::*;
@@ -479,11 +480,104 @@ fn cost_budget_spends_an_exact_budget_exactly() {
 }
 
 // ---------------------------------------------------------------------------
+// TechniqueSequence
+// ---------------------------------------------------------------------------
+
+/// The quantised weights the sequence follows: `w_i = ⌊α_i · 2^62⌋`.
+fn quantised<const N: usize, F: Exact>(m: &Mixture<N, F>) -> [u64; N] {
+    m.as_array().map(|a| (a.wide() * 2f64.powi(62)) as u64)
+}
+
+/// Runs `steps` steps and checks `|n_i(t) − (w_i / W) t| < 1` exactly at
+/// every step (as `|n_i W − w_i t| < W` in integers), that a technique with
+/// `w_i = 0` is never chosen, and at the end the distance to `α / Σα`.
+fn check_sequence<const N: usize, F: Exact>(m: &Mixture<N, F>, steps: u64) -> Result<(), TestCaseError> {
+    let w = quantised(m);
+    let total: u128 = w.iter().map(|&w| u128::from(w)).sum();
+    let mut seq = TechniqueSequence::new(*m);
+    let mut counts = [0u64; N];
+    for t in 1..=steps {
+        let i = seq.next_technique();
+        prop_assert!(i < N && w[i] > 0, "step {t}: chose {i}, weights {w:?}");
+        counts[i] += 1;
+        for k in 0..N {
+            let have = u128::from(counts[k]) * total;
+            let want = u128::from(w[k]) * u128::from(t);
+            prop_assert!(
+                have.abs_diff(want) < total,
+                "step {t}: technique {k} chosen {} times, (w/W) t = {} ({:?})",
+                counts[k],
+                want as f64 / total as f64,
+                m.as_array()
+            );
+        }
+    }
+    prop_assert_eq!(seq.counts(), &counts);
+    prop_assert_eq!(seq.steps(), steps);
+    // |n_i − α_i t / Σα| < 1 + N t / W.
+    let alpha: Vec<BigRational> = m.as_array().iter().map(|&a| rat(a)).collect();
+    let mass = sum(alpha.iter().cloned());
+    let slack = int(1) + int(N as u64 * steps) / BigRational::from_integer((total).into());
+    for k in 0..N {
+        let gap = (int(counts[k]) - &alpha[k] * int(steps) / &mass).abs();
+        prop_assert!(
+            gap < slack,
+            "technique {k}: gap {} after {steps} steps",
+            gap.to_f64().unwrap()
+        );
+    }
+    Ok(())
+}
+
+/// 10^8 steps, every step checked, in `f32` and in `f64`.
+#[test]
+fn sequence_tracks_its_quantised_mixture_for_1e8_steps() {
+    const STEPS: u64 = 100_000_000;
+    fn run<F: Exact>(weights: [F; 3]) {
+        let m = Mixture::from_weights(weights).unwrap();
+        let w = quantised(&m);
+        let total: u128 = w.iter().map(|&w| u128::from(w)).sum();
+        let mut seq = TechniqueSequence::new(m);
+        let mut counts = [0u64; 3];
+        for t in 1..=STEPS {
+            let i = seq.next_technique();
+            counts[i] += 1;
+            for k in 0..3 {
+                let have = u128::from(counts[k]) * total;
+                let want = u128::from(w[k]) * u128::from(t);
+                assert!(
+                    have.abs_diff(want) < total,
+                    "{}: step {t}: technique {k} chosen {} times, (w/W) t = {}",
+                    core::any::type_name::<F>(),
+                    counts[k],
+                    want as f64 / total as f64
+                );
+            }
+        }
+        assert_eq!(seq.counts(), &counts);
+    }
+    run::<f32>([0.3, 0.5, 0.2]);
+    run::<f64>([0.3, 0.5, 0.2]);
+}
+
+/// The documented first steps, and techniques below `2^-62` are never chosen.
+#[test]
+fn sequence_first_steps_and_tiny_weights() {
+    let mut seq = TechniqueSequence::new(Mixture::from_weights([2.0, 1.0]).unwrap());
+    let first: Vec<usize> = (0..6).map(|_| seq.next_technique()).collect();
+    assert_eq!(first, [0, 0, 1, 0, 0, 1]);
+    let mut seq = TechniqueSequence::new(Mixture::<2, f32>::from_weights([1.0, 1e-20]).unwrap());
+    assert!((0..10_000).all(|_| seq.next_technique() == 0));
+    let mut seq = TechniqueSequence::new(Mixture::<2, f64>::from_weights([1.0, 1e-20]).unwrap());
+    assert!((0..10_000).all(|_| seq.next_technique() == 0));
+}
+
+// ---------------------------------------------------------------------------
 // Properties, for f32 and f64 and N ∈ {1, 2, 3, 8}
 // ---------------------------------------------------------------------------
 
 macro_rules! properties {
-    ($($n:literal $float:ident: $sample:ident, $cost:ident, $spent:ident;)*) => {
+    ($($n:literal $float:ident: $sample:ident, $cost:ident, $spent:ident, $sequence:ident;)*) => {
         proptest! {
             #![proptest_config(proptest_config())]
             $(
@@ -505,18 +599,22 @@ macro_rules! properties {
                     check_spent(&counts, &c)?;
                 }
 
+                #[test]
+                fn $sequence(m in mixture::<$n, $float>(), steps in 0u64..3000) {
+                    check_sequence(&m, steps)?;
+                }
             )*
         }
     };
 }
 
 properties! {
-    1 f32: sample_budget_is_exact_f32_1, cost_budget_is_exact_f32_1, spent_is_rounded_exact_sum_f32_1;
-    2 f32: sample_budget_is_exact_f32_2, cost_budget_is_exact_f32_2, spent_is_rounded_exact_sum_f32_2;
-    3 f32: sample_budget_is_exact_f32_3, cost_budget_is_exact_f32_3, spent_is_rounded_exact_sum_f32_3;
-    8 f32: sample_budget_is_exact_f32_8, cost_budget_is_exact_f32_8, spent_is_rounded_exact_sum_f32_8;
-    1 f64: sample_budget_is_exact_f64_1, cost_budget_is_exact_f64_1, spent_is_rounded_exact_sum_f64_1;
-    2 f64: sample_budget_is_exact_f64_2, cost_budget_is_exact_f64_2, spent_is_rounded_exact_sum_f64_2;
-    3 f64: sample_budget_is_exact_f64_3, cost_budget_is_exact_f64_3, spent_is_rounded_exact_sum_f64_3;
-    8 f64: sample_budget_is_exact_f64_8, cost_budget_is_exact_f64_8, spent_is_rounded_exact_sum_f64_8;
+    1 f32: sample_budget_is_exact_f32_1, cost_budget_is_exact_f32_1, spent_is_rounded_exact_sum_f32_1, sequence_is_exact_f32_1;
+    2 f32: sample_budget_is_exact_f32_2, cost_budget_is_exact_f32_2, spent_is_rounded_exact_sum_f32_2, sequence_is_exact_f32_2;
+    3 f32: sample_budget_is_exact_f32_3, cost_budget_is_exact_f32_3, spent_is_rounded_exact_sum_f32_3, sequence_is_exact_f32_3;
+    8 f32: sample_budget_is_exact_f32_8, cost_budget_is_exact_f32_8, spent_is_rounded_exact_sum_f32_8, sequence_is_exact_f32_8;
+    1 f64: sample_budget_is_exact_f64_1, cost_budget_is_exact_f64_1, spent_is_rounded_exact_sum_f64_1, sequence_is_exact_f64_1;
+    2 f64: sample_budget_is_exact_f64_2, cost_budget_is_exact_f64_2, spent_is_rounded_exact_sum_f64_2, sequence_is_exact_f64_2;
+    3 f64: sample_budget_is_exact_f64_3, cost_budget_is_exact_f64_3, spent_is_rounded_exact_sum_f64_3, sequence_is_exact_f64_3;
+    8 f64: sample_budget_is_exact_f64_8, cost_budget_is_exact_f64_8, spent_is_rounded_exact_sum_f64_8, sequence_is_exact_f64_8;
 }
