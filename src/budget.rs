@@ -29,7 +29,7 @@ use crate::rules::check_costs;
 /// (`⌊2^64 (q_i − ⌊q_i⌋)⌋`; ties to the lower index).
 ///
 /// Time is at most quadratic in `N`; no allocation, no panic; the stack holds
-/// two fixed-width integers at a time (144 bytes each for `f64`, 32 for `f32`).
+/// two fixed-width integers at a time (152 bytes each for `f64`, 32 for `f32`).
 ///
 /// ```
 /// use misalloc::{sample_budget, Mixture};
@@ -58,14 +58,14 @@ pub fn sample_budget<const N: usize, F: Float>(
     // to `left ≥ free · minimum`), so the free set never empties.
     let mut free = [true; N];
     for _ in 0..N {
-        let mut mass = active_mass(alpha, &free);
+        let mass = active_mass(alpha, &free);
         let left = budget.saturating_sub(raised_total(&free, minimum));
         let mut changed = false;
         for (f, &a) in free.iter_mut().zip(alpha) {
             if *f {
                 let mut quota = F::QUOTA_ZERO;
                 exact::add_scaled(quota.as_mut(), a, u64::from(left), 0);
-                if exact::divide(quota.as_mut(), mass.as_mut(), false).is_some_and(|q| q.whole < minimum) {
+                if exact::divide(quota.as_mut(), mass.as_ref(), false).is_some_and(|(whole, _)| whole < minimum) {
                     *f = false;
                     changed = true;
                 }
@@ -103,7 +103,7 @@ fn active_mass<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N]) -> 
 /// Largest-remainder apportionment of `total` among the techniques marked
 /// `active`, in proportion to their `α` renormalised over the active ones.
 fn largest_remainder<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N], total: u32) -> [u32; N] {
-    let mut mass = active_mass(alpha, active);
+    let mass = active_mass(alpha, active);
     let mut counts = [0u32; N];
     let mut remainders: [Option<u64>; N] = [None; N];
     let mut assigned = 0u32;
@@ -116,45 +116,26 @@ fn largest_remainder<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N
         let mut quota = F::QUOTA_ZERO;
         exact::add_scaled(quota.as_mut(), a, u64::from(total), 0);
         // `q_i ≤ total < 2^32`: only a zero mass (no active weight) has no share.
-        if let Some(share) = exact::divide(quota.as_mut(), mass.as_mut(), true) {
-            *n = share.whole;
-            *r = (!share.exact).then_some(share.key);
-            assigned = assigned.saturating_add(share.whole);
+        if let Some((whole, remainder)) = exact::divide(quota.as_mut(), mass.as_ref(), true) {
+            (*n, *r) = (whole, remainder);
+            assigned = assigned.saturating_add(whole);
         }
     }
     // The quotas sum to `total` exactly, so the deficit `Σ (q_i − ⌊q_i⌋)` is
     // an integer below the number of non-zero remainders: one sample each to
     // the largest of them covers it.
     let mut deficit = total.saturating_sub(assigned);
-    while deficit > 0 {
-        let Some(i) = largest(&remainders) else { break };
-        if let (Some(n), Some(r)) = (counts.get_mut(i), remainders.get_mut(i)) {
-            *n = n.saturating_add(1);
-            *r = None;
-        }
+    hand_out(&mut counts, remainders, |_| {
+        let give = deficit > 0;
         deficit = deficit.saturating_sub(1);
-    }
+        give
+    });
     // Only reachable with no active weight at all, which the callers never
     // pass; keeps the sum exact regardless.
-    give_rest(&mut counts, alpha, deficit);
+    if let Some(n) = counts.first_mut() {
+        *n = n.saturating_add(deficit);
+    }
     counts
-}
-
-/// Adds `rest` to the count of the technique with the largest `α`.
-fn give_rest<const N: usize, F: Float>(counts: &mut [u32; N], alpha: &[F; N], rest: u32) {
-    if rest == 0 {
-        return;
-    }
-    let heaviest = alpha.iter().enumerate().fold(0, |best, (i, &a)| {
-        if a > alpha.get(best).copied().unwrap_or(F::ZERO) {
-            i
-        } else {
-            best
-        }
-    });
-    if let Some(n) = counts.get_mut(heaviest) {
-        *n = n.saturating_add(rest);
-    }
 }
 
 /// Integer counts for a cost budget `C`: `Σ N_i c_i ≤ C` exactly, with `N_i`
@@ -181,7 +162,7 @@ fn give_rest<const N: usize, F: Float>(counts: &mut [u32; N], alpha: &[F; N], re
 ///
 /// Time is linear in `N` (with a 97-step long division per technique); no
 /// allocation, no panic; the stack holds three fixed-width integers at a time
-/// (408 bytes each for `f64`, 64 for `f32`).
+/// (416 bytes each for `f64`, 72 for `f32`).
 ///
 /// ```
 /// use misalloc::{cost_budget, Mixture};
@@ -214,9 +195,7 @@ pub fn cost_budget<const N: usize, F: Float>(
         exact::add_product(quota.as_mut(), a, budget);
         // `Σ α_k c_k > 0` (some α_k, and every c_k, is positive), so there is
         // no share only for a quota of at least 2^32.
-        let share = exact::divide(quota.as_mut(), unit.as_mut(), true).ok_or(Error::BudgetTooLarge)?;
-        *n = share.whole;
-        *r = (!share.exact).then_some(share.key);
+        (*n, *r) = exact::divide(quota.as_mut(), unit.as_ref(), true).ok_or(Error::BudgetTooLarge)?;
     }
     // What the floors leave of the budget, never negative (see above).
     let mut left = F::COST_ZERO;
@@ -225,34 +204,43 @@ pub fn cost_budget<const N: usize, F: Float>(
         exact::sub_scaled(left.as_mut(), c, u64::from(n), shift);
     }
     // One more sample each, largest remainder first, while it still fits.
-    for _ in 0..N {
-        let Some(i) = largest(&remainders) else { break };
-        if let (Some(n), Some(r), Some(&c)) = (counts.get_mut(i), remainders.get_mut(i), costs.get(i)) {
-            *r = None;
-            if *n < u32::MAX {
-                if exact::sub_scaled(left.as_mut(), c, 1, shift) {
-                    // It does not fit: put the budget back as it was.
-                    exact::add_scaled(left.as_mut(), c, 1, shift);
-                } else {
-                    *n = n.saturating_add(1);
-                }
-            }
+    hand_out(&mut counts, remainders, |i| {
+        let Some(&c) = costs.get(i) else { return false };
+        let over = exact::sub_scaled(left.as_mut(), c, 1, shift);
+        if over {
+            // It does not fit: put the budget back as it was.
+            exact::add_scaled(left.as_mut(), c, 1, shift);
         }
-    }
+        !over
+    });
     Ok(counts)
 }
 
-/// The index of the largest remainder (ties to the lower index), if any.
-fn largest<const N: usize>(remainders: &[Option<u64>; N]) -> Option<usize> {
-    remainders
-        .iter()
-        .enumerate()
-        .fold(None, |best: Option<(usize, u64)>, (i, r)| match (best, *r) {
-            (Some((_, b)), Some(r)) if r > b => Some((i, r)),
-            (None, Some(r)) => Some((i, r)),
-            _ => best,
-        })
-        .map(|(i, _)| i)
+/// Offers one more sample to each technique with a remainder, the largest
+/// remainders first (ties to the lower index), giving it when `take` says so
+/// and the count is below `u32::MAX`.
+fn hand_out<const N: usize>(
+    counts: &mut [u32; N],
+    mut remainders: [Option<u64>; N],
+    mut take: impl FnMut(usize) -> bool,
+) {
+    for _ in 0..N {
+        let best = remainders
+            .iter()
+            .enumerate()
+            .fold(None, |best: Option<(usize, u64)>, (i, r)| match (best, *r) {
+                (Some((_, b)), Some(r)) if r > b => Some((i, r)),
+                (None, Some(r)) => Some((i, r)),
+                _ => best,
+            });
+        let Some((i, _)) = best else { break };
+        if let (Some(n), Some(r)) = (counts.get_mut(i), remainders.get_mut(i)) {
+            *r = None;
+            if *n < u32::MAX && take(i) {
+                *n = n.saturating_add(1);
+            }
+        }
+    }
 }
 
 /// `Σ N_i c_i`: the exact sum rounded to the nearest `F` (ties to even, `+∞`

@@ -117,17 +117,19 @@ pub trait Float:
     /// that `x · 2^SUBNORMAL_SHIFT` is an integer for every finite `x`.
     #[doc(hidden)]
     const SUBNORMAL_SHIFT: u32;
-    /// Room for an exact `Σ_k α_k · 2^SUBNORMAL_SHIFT` times a `u32`, shifted
-    /// by 33 bits: 18 limbs for `f64`, 4 for `f32` (little-endian `u64`s).
+    /// Room for an exact `Σ_k α_k · 2^SUBNORMAL_SHIFT` times a `u32`, and for
+    /// the three limbs above it that a division works in: 38 limbs for `f64`,
+    /// 8 for `f32` (little-endian `u32`s).
     #[doc(hidden)]
-    type QuotaLimbs: Copy + AsRef<[u64]> + AsMut<[u64]>;
+    type QuotaLimbs: Copy + AsRef<[u32]> + AsMut<[u32]>;
     /// Zero [`Float::QuotaLimbs`].
     #[doc(hidden)]
     const QUOTA_ZERO: Self::QuotaLimbs;
-    /// Room for an exact `Σ_k α_k c_k · 2^(2 SUBNORMAL_SHIFT)` shifted by 33
-    /// bits, or `Σ_k N_k c_k · 2^SUBNORMAL_SHIFT`: 51 limbs for `f64`, 8 for `f32`.
+    /// Room for an exact `Σ_k α_k c_k · 2^(2 SUBNORMAL_SHIFT)` and the three
+    /// limbs above it that a division works in, or for an exact
+    /// `Σ_k N_k c_k · 2^SUBNORMAL_SHIFT`: 104 limbs for `f64`, 18 for `f32`.
     #[doc(hidden)]
-    type CostLimbs: Copy + AsRef<[u64]> + AsMut<[u64]>;
+    type CostLimbs: Copy + AsRef<[u32]> + AsMut<[u32]>;
     /// Zero [`Float::CostLimbs`].
     #[doc(hidden)]
     const COST_ZERO: Self::CostLimbs;
@@ -203,10 +205,10 @@ impl Float for f64 {
     }
     const FRACTION_BITS: u32 = 52;
     const SUBNORMAL_SHIFT: u32 = 1074;
-    type QuotaLimbs = [u64; 18];
-    const QUOTA_ZERO: [u64; 18] = [0; 18];
-    type CostLimbs = [u64; 51];
-    const COST_ZERO: [u64; 51] = [0; 51];
+    type QuotaLimbs = [u32; 38];
+    const QUOTA_ZERO: [u32; 38] = [0; 38];
+    type CostLimbs = [u32; 104];
+    const COST_ZERO: [u32; 104] = [0; 104];
     fn to_bits64(self) -> u64 {
         self.to_bits()
     }
@@ -291,10 +293,10 @@ impl Float for f32 {
     }
     const FRACTION_BITS: u32 = 23;
     const SUBNORMAL_SHIFT: u32 = 149;
-    type QuotaLimbs = [u64; 4];
-    const QUOTA_ZERO: [u64; 4] = [0; 4];
-    type CostLimbs = [u64; 8];
-    const COST_ZERO: [u64; 8] = [0; 8];
+    type QuotaLimbs = [u32; 8];
+    const QUOTA_ZERO: [u32; 8] = [0; 8];
+    type CostLimbs = [u32; 18];
+    const COST_ZERO: [u32; 18] = [0; 18];
     fn to_bits64(self) -> u64 {
         u64::from(self.to_bits())
     }

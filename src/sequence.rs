@@ -76,20 +76,19 @@ impl<const N: usize, F: Float> TechniqueSequence<N, F> {
     /// The next technique.
     pub fn next_technique(&mut self) -> usize {
         let weights = self.mixture.as_array().map(exact::weight62);
-        // W ≤ 2^62 Σ α_k < 2^64 for a valid mixture, so every product below
-        // (a u64 times a u64, or times t + 1 ≤ 2^64) fits a u128.
-        let total = u128::from(weights.iter().fold(0u64, |s, &w| s.saturating_add(w)));
-        let horizon = u128::from(self.steps).wrapping_add(1);
-        let mut best: Option<(usize, u128, u128)> = None;
+        // W ≤ 2^62 Σ α_k < 2^64 for a valid mixture, and n_i ≤ t < 2^64 − 1
+        // before the step counter saturates: every factor below fits a u64.
+        let total = weights.iter().fold(0u64, |s, &w| s.saturating_add(w));
+        let horizon = self.steps.saturating_add(1);
+        let mut best: Option<(usize, u64, u64)> = None;
         for (i, (&w, &n)) in weights.iter().zip(&self.counts).enumerate() {
-            let (w, n) = (u128::from(w), u128::from(n));
             // Below its quota: n_i < β_i (t + 1). Never true for w_i = 0.
-            if n.wrapping_mul(total) >= w.wrapping_mul(horizon) {
+            if !below(n, total, w, horizon) {
                 continue;
             }
             // Deadline (n_i + 1) / w_i earlier than the best so far.
-            let next = n.wrapping_add(1);
-            if best.is_none_or(|(_, bn, bw)| next.wrapping_mul(bw) < bn.wrapping_mul(w)) {
+            let next = n.saturating_add(1);
+            if best.is_none_or(|(_, bn, bw)| below(next, bw, bn, w)) {
                 best = Some((i, next, w));
             }
         }
@@ -103,6 +102,14 @@ impl<const N: usize, F: Float> TechniqueSequence<N, F> {
         self.steps = self.steps.saturating_add(1);
         chosen
     }
+}
+
+/// `a b < c d`, exactly. Out of line: one copy of the 128-bit products keeps
+/// the code small on 32-bit targets.
+#[inline(never)]
+fn below(a: u64, b: u64, c: u64, d: u64) -> bool {
+    let wide = |x: u64, y: u64| u128::from(x).wrapping_mul(u128::from(y));
+    wide(a, b) < wide(c, d)
 }
 
 impl<const N: usize, F: Float> Iterator for TechniqueSequence<N, F> {
