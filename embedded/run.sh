@@ -14,10 +14,12 @@ cd "$here"
 
 RAM_BUDGET_F32_N3="${RAM_BUDGET_F32_N3:-128}"
 RAM_BUDGET_F64_N3="${RAM_BUDGET_F64_N3:-256}"
-# The RAM budgets are issue 5's. The code limits are regression limits, about
-# 10 % above the measured size of the whole API (14 834 / 23 428 bytes);
+# The RAM budgets are issue 5's. The code limits are regression limits above
+# the measured size of the whole API (16 590 / 24 596 bytes, 10 % and 4 % below
+# them; the f32 limit went from 16 384 to 18 432 when the budgets and the
+# sequence became exact integer arithmetic, 1 760 more bytes of f32 code);
 # issue 5's 8 KiB is not met by the whole API (EMBEDDED.md).
-CODE_BUDGET_F32="${CODE_BUDGET_F32:-16384}"
+CODE_BUDGET_F32="${CODE_BUDGET_F32:-18432}"
 CODE_BUDGET_F64="${CODE_BUDGET_F64:-25600}"
 # Issue 5's 8 KiB, met and enforced for the f32 one-sample hot path alone (new,
 # record, update under any rule, select_rng, estimate), the part a firmware
