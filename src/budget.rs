@@ -160,7 +160,7 @@ fn largest_remainder<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N
 /// [`Error::BudgetTooLarge`] exactly when some quota `α_i T` is at least
 /// `2^32`, so that its count cannot fit a `u32`.
 ///
-/// Time is linear in `N` (with a 97-step long division per technique); no
+/// Time is linear in `N` (with a 96-step long division per technique); no
 /// allocation, no panic; the stack holds three fixed-width integers at a time
 /// (416 bytes each for `f64`, 72 for `f32`).
 ///

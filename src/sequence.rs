@@ -16,8 +16,9 @@ use crate::mixture::Mixture;
 /// `|n_i(t) − α_i t / Σ_k α_k| < 1 + N t / W`, the extra term below one sample
 /// for `t` up to about `2^62 / N`. (The stored `α` sums to 1 only within a few
 /// ulps of the float type, about `N · 2^-24` in `f32`, which is why the bound
-/// is stated for `β`, normalised exactly, rather than for the raw `α_i t`.) A technique with `α_i < 2^-62` (so `w_i = 0`), in
-/// particular one with `α_i = 0`, is never chosen.
+/// is stated for `β`, normalised exactly, rather than for the raw `α_i t`.)
+/// A technique with `α_i < 2^-62` (so `w_i = 0`), in particular one with
+/// `α_i = 0`, is never chosen.
 ///
 /// Each step chooses, among the techniques still below their quota
 /// (`n_i W < w_i (t + 1)`), the one with the earliest deadline
