@@ -122,6 +122,10 @@ pub fn cost_budget_checked<const N: usize>(m: &Mixture<N>, costs: &[f64; N], bud
     let unit = a.iter().zip(costs).fold(0.0, |s, (x, c)| s + x * c);
     let samples = budget / unit;
     let quota = |i: usize| a[i] * samples;
+    // The crate's quotas are exact; these are rounded: a few ulps relative, and
+    // up to half the smallest subnormal absolute on each product α_k c_k that
+    // underflows, which is relative to the unit cost.
+    let relative = check::simplex_tolerance(N) + N as f64 * f64::from_bits(1) / unit;
     match result {
         Ok(counts) => {
             let used = spent(&counts, costs);
@@ -136,7 +140,7 @@ pub fn cost_budget_checked<const N: usize>(m: &Mixture<N>, costs: &[f64; N], bud
             );
             for (i, &n) in counts.iter().enumerate() {
                 let q = quota(i);
-                let tol = check::simplex_tolerance(N) * q.abs().max(1.0);
+                let tol = relative * q.abs().max(1.0);
                 assert!(
                     f64::from(n) < q + 1.0 + tol,
                     "technique {i}: N = {n} ≥ α T + 1 = {} ({counts:?}, α {a:?}, c {costs:?}, C {budget:e})",
@@ -154,7 +158,7 @@ pub fn cost_budget_checked<const N: usize>(m: &Mixture<N>, costs: &[f64; N], bud
         Err(Error::BudgetTooLarge) => {
             let big = (0..N).any(|i| {
                 let q = quota(i);
-                q.is_nan() || q >= 4_294_967_295.0
+                q.is_nan() || q * (1.0 + relative) >= 4_294_967_295.0
             });
             assert!(
                 big,
