@@ -130,6 +130,36 @@ pub trait Float:
     /// `u ∈ [0, 1)` from the top bits of `bits`: `(bits >> 11) / 2^53` for
     /// `f64` (as [`crate::unit_interval`]), `(bits >> 40) / 2^24` for `f32`.
     fn unit_interval(bits: u64) -> Self;
+
+    /// The bits of the stored fraction: 52 for `f64`, 23 for `f32`.
+    #[doc(hidden)]
+    const FRACTION_BITS: u32;
+    /// `−log2` of the smallest subnormal: 1074 for `f64`, 149 for `f32`, so
+    /// that `x · 2^SUBNORMAL_SHIFT` is an integer for every finite `x`.
+    #[doc(hidden)]
+    const SUBNORMAL_SHIFT: u32;
+    /// Room for an exact `Σ_k α_k · 2^SUBNORMAL_SHIFT` times a `u32`, and for
+    /// the three limbs above it that a division works in: 38 limbs for `f64`,
+    /// 8 for `f32` (little-endian `u32`s).
+    #[doc(hidden)]
+    type QuotaLimbs: Copy + AsRef<[u32]> + AsMut<[u32]>;
+    /// Zero [`Float::QuotaLimbs`].
+    #[doc(hidden)]
+    const QUOTA_ZERO: Self::QuotaLimbs;
+    /// Room for an exact `Σ_k α_k c_k · 2^(2 SUBNORMAL_SHIFT)` and the three
+    /// limbs above it that a division works in, or for an exact
+    /// `Σ_k N_k c_k · 2^SUBNORMAL_SHIFT`: 104 limbs for `f64`, 18 for `f32`.
+    #[doc(hidden)]
+    type CostLimbs: Copy + AsRef<[u32]> + AsMut<[u32]>;
+    /// Zero [`Float::CostLimbs`].
+    #[doc(hidden)]
+    const COST_ZERO: Self::CostLimbs;
+    /// The bit pattern, in the low bits of a `u64`.
+    #[doc(hidden)]
+    fn to_bits64(self) -> u64;
+    /// The float of a bit pattern in the low bits of a `u64` (the rest ignored).
+    #[doc(hidden)]
+    fn from_bits64(bits: u64) -> Self;
 }
 
 impl Float for f64 {
@@ -208,6 +238,18 @@ impl Float for f64 {
     fn unit_interval(bits: u64) -> Self {
         const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
         (bits >> 11) as f64 * SCALE
+    }
+    const FRACTION_BITS: u32 = 52;
+    const SUBNORMAL_SHIFT: u32 = 1074;
+    type QuotaLimbs = [u32; 38];
+    const QUOTA_ZERO: [u32; 38] = [0; 38];
+    type CostLimbs = [u32; 104];
+    const COST_ZERO: [u32; 104] = [0; 104];
+    fn to_bits64(self) -> u64 {
+        self.to_bits()
+    }
+    fn from_bits64(bits: u64) -> Self {
+        f64::from_bits(bits)
     }
 }
 
@@ -320,6 +362,18 @@ impl Float for f32 {
     fn unit_interval(bits: u64) -> Self {
         const SCALE: f32 = 1.0 / (1u32 << 24) as f32;
         (bits >> 40) as f32 * SCALE
+    }
+    const FRACTION_BITS: u32 = 23;
+    const SUBNORMAL_SHIFT: u32 = 149;
+    type QuotaLimbs = [u32; 8];
+    const QUOTA_ZERO: [u32; 8] = [0; 8];
+    type CostLimbs = [u32; 18];
+    const COST_ZERO: [u32; 18] = [0; 18];
+    fn to_bits64(self) -> u64 {
+        u64::from(self.to_bits())
+    }
+    fn from_bits64(bits: u64) -> Self {
+        f32::from_bits(bits as u32)
     }
 }
 

@@ -78,6 +78,7 @@ mod config;
 mod density;
 mod error;
 mod estimators;
+mod exact;
 mod float;
 #[doc = include_str!("mathematics.md")]
 pub mod mathematics {}
