@@ -25,123 +25,83 @@
 //! * [`Val`] (integrand values): byte `b`: `0..=191 → (b − 64) / 16`, else a [`Num`].
 //! * [`Frac`] (floors, with the technique count `n`): byte `b`:
 //!   `0..=191 → b / (192 n)` (a valid floor), else a [`Num`].
+//!
+//! Every code is generic over the float type ([`FuzzFloat`]) and computed in
+//! it. For `f64` the format is the one above, unchanged. For `f32` (the
+//! `*_f32` targets) the same bytes mean the same small values, and the
+//! differences are where `f32`'s own edge cases live: `SPECIAL` is `f32`'s
+//! table ([`crate::float::SPECIAL_F32`]: `f32::MAX`, `2^62 = MAX_ABS`, the
+//! subnormals, `fl(1/3)` and its neighbours, `2^24`, ...), the exponent of kind
+//! `2` is `(i16) % 170` (so `2^−149 … 2^128` and a little beyond), kind `3`
+//! reads 4 bytes, and the count codes name a few counts around `2^24` and
+//! `u32::MAX` with one byte ([`special_count`]).
 
+use crate::float::{lit, FuzzFloat};
 use arbitrary::{Arbitrary, Result, Unstructured};
-use misalloc::{Rule, MAX_ABS};
+use misalloc::Rule;
 
-/// The edge cases a [`Num`] can name with one byte.
-pub const SPECIAL: [f64; 48] = [
-    0.0,
-    -0.0,
-    1.0,
-    -1.0,
-    0.5,
-    2.0,
-    f64::INFINITY,
-    f64::NEG_INFINITY,
-    f64::NAN,
-    -f64::NAN,
-    f64::MIN_POSITIVE,
-    -f64::MIN_POSITIVE,
-    5e-324,                                // smallest subnormal
-    -5e-324,                               // negative subnormal
-    f64::from_bits(0x000f_ffff_ffff_ffff), // largest subnormal
-    f64::MAX,
-    f64::MIN,
-    f64::EPSILON,
-    1.0 - f64::EPSILON / 2.0, // largest below 1
-    1.0 + f64::EPSILON,
-    MAX_ABS,
-    -MAX_ABS,
-    f64::from_bits(MAX_ABS.to_bits() + 1), // next above MAX_ABS
-    1.340_780_792_994_259_6e154,           // sqrt(MAX), rounded
-    f64::MAX / 2.0,
-    1e-300,
-    1e300,
-    1e-160,
-    1e160,
-    1e-10,
-    1e10,
-    0.1,
-    1.0 / 3.0,
-    f64::from_bits((1.0f64 / 3.0).to_bits() + 1), // next above 1/3
-    0.125,
-    f64::from_bits(0.125f64.to_bits() + 1), // next above 1/8
-    f64::from_bits(0.5f64.to_bits() + 1),   // next above 1/2
-    0.25,
-    0.0125, // default floor for N = 8
-    4_294_967_295.0,
-    4_294_967_296.0,
-    9_007_199_254_740_992.0,      // 2^53
-    18_446_744_073_709_551_616.0, // 2^64
-    -2.0,
-    3.0,
-    1e-5,
-    1e5,
-    f64::from_bits(0x7ff0_0000_0000_0001), // signalling NaN
-];
+/// The edge cases a `f64` [`Num`] can name with one byte
+/// ([`FuzzFloat::SPECIAL`] of each type).
+pub const SPECIAL: [f64; 48] = crate::float::SPECIAL_F64;
 
 /// Reads one byte (0 past the end).
 pub fn byte(u: &mut Unstructured) -> Result<u8> {
     u8::arbitrary(u)
 }
 
-/// `m · 2^e`, computed in exact steps so nothing overflows on the way.
+/// `m · 2^e` in `f64`, computed in exact steps so nothing overflows on the way.
 pub fn scaled(m: i8, e: i32) -> f64 {
-    let mut x = f64::from(m);
-    let mut e = e;
-    while e > 0 {
-        let step = e.min(1000);
-        x *= f64::from_bits(((1023 + step) as u64) << 52);
-        e -= step;
-    }
-    while e < 0 {
-        let step = (-e).min(1000);
-        x /= f64::from_bits(((1023 + step) as u64) << 52);
-        e += step;
-    }
-    x
+    <f64 as FuzzFloat>::scaled(m, e)
 }
 
-/// A [`Num`]-coded float.
-pub fn num(u: &mut Unstructured) -> Result<f64> {
+/// A [`Num`]-coded float of type `F`.
+pub fn num<F: FuzzFloat>(u: &mut Unstructured) -> Result<F> {
     let t = byte(u)?;
     let k = t & 63;
     Ok(match t >> 6 {
-        0 => (f64::from(k) - 16.0) / 4.0,
-        1 => SPECIAL[usize::from(k) % SPECIAL.len()],
+        0 => (F::from_u32(u32::from(k)) - lit(16.0)) / lit(4.0),
+        1 => F::SPECIAL[usize::from(k) % F::SPECIAL.len()],
         2 => {
             let m = byte(u)? as i8;
-            let e = i32::from(i16::arbitrary(u)?) % 1100;
-            scaled(m, e)
+            let e = i32::from(i16::arbitrary(u)?) % F::EXP_SPAN;
+            F::scaled(m, e)
         }
-        _ => f64::from_bits(u64::arbitrary(u)?),
+        _ => F::raw(u)?,
     })
 }
 
 /// A [`Pos`]-coded float (pdfs, costs).
-pub fn pos(u: &mut Unstructured) -> Result<f64> {
+pub fn pos<F: FuzzFloat>(u: &mut Unstructured) -> Result<F> {
     Ok(match byte(u)? {
-        0 => 0.0,
-        b @ 1..=191 => f64::from(b) / 32.0,
+        0 => F::ZERO,
+        b @ 1..=191 => F::from_u32(u32::from(b)) / lit(32.0),
         _ => num(u)?,
     })
 }
 
 /// A [`Val`]-coded float (integrand values).
-pub fn val(u: &mut Unstructured) -> Result<f64> {
+pub fn val<F: FuzzFloat>(u: &mut Unstructured) -> Result<F> {
     Ok(match byte(u)? {
-        b @ 0..=191 => (f64::from(b) - 64.0) / 16.0,
+        b @ 0..=191 => (F::from_u32(u32::from(b)) - lit(64.0)) / lit(16.0),
         _ => num(u)?,
     })
 }
 
-/// A [`Frac`]-coded float (floors) for `n` techniques.
-pub fn frac(u: &mut Unstructured, n: usize) -> Result<f64> {
+/// A [`Frac`]-coded float (floors) for `n` techniques: `b / (192 n)` rounded
+/// once in `F`, which is at most `fl(1/n)` since `b < 192`.
+pub fn frac<F: FuzzFloat>(u: &mut Unstructured, n: usize) -> Result<F> {
     Ok(match byte(u)? {
-        b @ 0..=191 => f64::from(b) / (192.0 * n as f64),
+        b @ 0..=191 => F::from_u32(u32::from(b)) / (lit::<F>(192.0) * F::from_usize(n)),
         _ => num(u)?,
     })
+}
+
+/// The count a count-code byte `b` names among `F`'s
+/// [`FuzzFloat::SPECIAL_COUNTS`], which take the bytes from `first` on;
+/// `None` for other bytes (and always for `f64`, which has none).
+pub fn special_count<F: FuzzFloat>(b: u8, first: u8) -> Option<u32> {
+    let k = usize::from(b.checked_sub(first)?);
+    F::SPECIAL_COUNTS.get(k).copied()
 }
 
 /// A rule: byte modulo 6.
@@ -168,12 +128,12 @@ pub fn technique_count(u: &mut Unstructured) -> Result<usize> {
 pub const COUNTS: [usize; 4] = [1, 2, 3, 8];
 
 /// `n` values of a coder, in an array of 8 (the rest 0).
-pub fn array8(
+pub fn array8<F: FuzzFloat>(
     u: &mut Unstructured,
     n: usize,
-    mut coder: impl FnMut(&mut Unstructured) -> Result<f64>,
-) -> Result<[f64; 8]> {
-    let mut out = [0.0; 8];
+    mut coder: impl FnMut(&mut Unstructured) -> Result<F>,
+) -> Result<[F; 8]> {
+    let mut out = [F::ZERO; 8];
     for slot in out.iter_mut().take(n) {
         *slot = coder(u)?;
     }
@@ -223,22 +183,26 @@ impl Encoder {
     }
 
     /// A [`Num`]: the shortest code that decodes to exactly these bits.
-    pub fn num(&mut self, x: f64) -> &mut Self {
-        if let Some(k) = SPECIAL.iter().position(|s| s.to_bits() == x.to_bits()) {
+    pub fn num<F: FuzzFloat>(&mut self, x: F) -> &mut Self {
+        if let Some(k) = F::SPECIAL.iter().position(|s| s.to_bits64() == x.to_bits64()) {
             return self.u8(0x40 | k as u8);
         }
-        let k = x * 4.0 + 16.0;
-        if (0.0..64.0).contains(&k) && k.fract() == 0.0 && ((f64::from(k as u8) - 16.0) / 4.0).to_bits() == x.to_bits()
+        let k = x.to_f64() * 4.0 + 16.0;
+        if (0.0..64.0).contains(&k)
+            && k.fract() == 0.0
+            && ((F::from_u32(k as u32) - lit(16.0)) / lit(4.0)).to_bits64() == x.to_bits64()
         {
             return self.u8(k as u8);
         }
-        self.u8(0xc0).u64(x.to_bits())
+        self.u8(0xc0);
+        x.write_raw(self);
+        self
     }
 
     /// A [`Pos`].
-    pub fn pos(&mut self, x: f64) -> &mut Self {
-        let b = x * 32.0;
-        if x.to_bits() == 0 {
+    pub fn pos<F: FuzzFloat>(&mut self, x: F) -> &mut Self {
+        let b = x.to_f64() * 32.0;
+        if x.to_bits64() == 0 {
             self.u8(0)
         } else if (1.0..192.0).contains(&b) && b.fract() == 0.0 {
             self.u8(b as u8)
@@ -248,11 +212,11 @@ impl Encoder {
     }
 
     /// A [`Val`].
-    pub fn val(&mut self, x: f64) -> &mut Self {
-        let b = x * 16.0 + 64.0;
+    pub fn val<F: FuzzFloat>(&mut self, x: F) -> &mut Self {
+        let b = x.to_f64() * 16.0 + 64.0;
         if (0.0..192.0).contains(&b)
             && b.fract() == 0.0
-            && ((f64::from(b as u8) - 64.0) / 16.0).to_bits() == x.to_bits()
+            && ((F::from_u32(b as u32) - lit(64.0)) / lit(16.0)).to_bits64() == x.to_bits64()
         {
             self.u8(b as u8)
         } else {
@@ -261,15 +225,28 @@ impl Encoder {
     }
 
     /// A [`Frac`] for `n` techniques.
-    pub fn frac(&mut self, x: f64, n: usize) -> &mut Self {
-        let b = x * 192.0 * n as f64;
+    pub fn frac<F: FuzzFloat>(&mut self, x: F, n: usize) -> &mut Self {
+        let b = x.to_f64() * 192.0 * n as f64;
         if (0.0..192.0).contains(&b)
             && b.fract() == 0.0
-            && (f64::from(b as u8) / (192.0 * n as f64)).to_bits() == x.to_bits()
+            && (F::from_u32(b as u32) / (lit::<F>(192.0) * F::from_usize(n))).to_bits64() == x.to_bits64()
         {
             self.u8(b as u8)
         } else {
             self.u8(0xff).num(x)
+        }
+    }
+
+    /// A count of a count code: a byte below `small_below` as it is, a special
+    /// count of `F` (bytes from `small_below` on) as its byte, else `escape`
+    /// followed by the little-endian `u32`.
+    pub fn count<F: FuzzFloat>(&mut self, x: u32, small_below: u8, escape: u8) -> &mut Self {
+        if x < u32::from(small_below) {
+            self.u8(x as u8)
+        } else if let Some(k) = F::SPECIAL_COUNTS.iter().position(|&c| c == x) {
+            self.u8(small_below + k as u8)
+        } else {
+            self.u8(escape).u32(x)
         }
     }
 
@@ -301,19 +278,23 @@ impl Encoder {
 mod tests {
     use super::*;
 
-    fn round_trip(x: f64, enc: fn(&mut Encoder, f64) -> &mut Encoder, dec: fn(&mut Unstructured) -> Result<f64>) {
+    fn round_trip<F: FuzzFloat>(
+        x: F,
+        enc: fn(&mut Encoder, F) -> &mut Encoder,
+        dec: fn(&mut Unstructured) -> Result<F>,
+    ) {
         let mut e = Encoder::new();
         enc(&mut e, x);
         let mut u = Unstructured::new(&e.bytes);
         let y = dec(&mut u).unwrap();
-        assert_eq!(x.to_bits(), y.to_bits(), "{x:e} -> {:?} -> {y:e}", e.bytes);
+        assert_eq!(x.to_bits64(), y.to_bits64(), "{x:e} -> {:?} -> {y:e}", e.bytes);
         assert!(u.is_empty());
     }
 
-    #[test]
-    fn codes_round_trip() {
-        let mut xs: Vec<f64> = SPECIAL.to_vec();
-        xs.extend([0.75, -3.5, 1.0 / 7.0, 123.456, 1e-200, -1e200, 3.0 / 32.0, 5.9]);
+    fn codes_round_trip_for<F: FuzzFloat>() {
+        let mut xs: Vec<F> = F::SPECIAL.to_vec();
+        xs.extend([0.75, -3.5, 1.0 / 7.0, 123.456, 1e-30, -1e30, 3.0 / 32.0, 5.9].map(lit::<F>));
+        xs.push(F::MIN_SUBNORMAL * lit(3.0));
         for x in xs {
             round_trip(x, Encoder::num, num);
             round_trip(x, Encoder::pos, pos);
@@ -323,15 +304,19 @@ mod tests {
     }
 
     #[test]
-    fn specials_are_distinct() {
-        for (i, a) in SPECIAL.iter().enumerate() {
-            for b in &SPECIAL[..i] {
-                assert_ne!(a.to_bits(), b.to_bits(), "{a:e}");
-            }
+    fn codes_round_trip() {
+        codes_round_trip_for::<f64>();
+        codes_round_trip_for::<f32>();
+        for x in [1e-200, -1e200] {
+            round_trip(x, Encoder::num, num::<f64>);
         }
+    }
+
+    #[test]
+    fn f64_specials_are_the_original_table() {
         assert!(SPECIAL.len() <= 64);
         // The documented neighbours really are neighbours.
-        assert_eq!(SPECIAL[22].to_bits(), MAX_ABS.to_bits() + 1);
+        assert_eq!(SPECIAL[22].to_bits(), misalloc::MAX_ABS.to_bits() + 1);
         assert_eq!(SPECIAL[33].to_bits(), (1.0f64 / 3.0).to_bits() + 1);
         assert_eq!(SPECIAL[35].to_bits(), 0.125f64.to_bits() + 1);
         assert_eq!(SPECIAL[36].to_bits(), 0.5f64.to_bits() + 1);
@@ -346,4 +331,31 @@ mod tests {
         assert_eq!(scaled(2, 1023), f64::INFINITY);
         assert_eq!(scaled(-3, 2), -12.0);
     }
+
+    #[test]
+    fn counts_round_trip() {
+        fn check<F: FuzzFloat>(x: u32) {
+            let mut e = Encoder::new();
+            e.count::<F>(x, 192, 0xff);
+            let mut u = Unstructured::new(&e.bytes);
+            let b = byte(&mut u).unwrap();
+            let y = match b {
+                0..=191 => u32::from(b),
+                _ => special_count::<F>(b, 192).unwrap_or_else(|| u32::arbitrary(&mut u).unwrap()),
+            };
+            assert_eq!(x, y, "{}: {:?}", F::NAME, e.bytes);
+            assert!(u.is_empty());
+        }
+        for x in [0, 5, 191, 192, 255, 1 << 24, u32::MAX, u32::MAX - 1, 12345678] {
+            check::<f64>(x);
+            check::<f32>(x);
+        }
+        assert_eq!(special_count::<f64>(192, 192), None);
+        assert_eq!(special_count::<f32>(192, 192), Some(u32::MAX));
+        assert_eq!(special_count::<f32>(191, 192), None);
+    }
+
+    // The special counts leave the escape byte 255 free in both count codes
+    // (from 192 in `ops`, from 240 in `mixture`).
+    const _: () = assert!(240 + crate::float::SPECIAL_COUNTS_F32.len() < 255);
 }

@@ -6,6 +6,7 @@
 
 pub mod check;
 pub mod estimate;
+pub mod float;
 pub mod input;
 pub mod laws;
 pub mod mixture;
