@@ -1,92 +1,105 @@
 //! The invariants every target asserts, and bit-exact snapshots of states.
 //!
-//! A failed assertion panics, which libFuzzer reports as a crash.
+//! A failed assertion panics, which libFuzzer reports as a crash. Every check
+//! is generic over the float type ([`FuzzFloat`]); tolerances are multiples of
+//! that type's `ε` (and, below `MIN_POSITIVE`, of its subnormal spacing),
+//! derived from the number of roundings of the computation they bound, which
+//! is the same for both types.
 
+use crate::float::{lit, FuzzFloat};
 use misalloc::{
     Batch, Error, Estimate, Mixture, RunningEstimate, RunningMoments, SampleAllocator, TechniqueAccumulator,
-    TechniqueMoments, MAX_ABS,
+    TechniqueMoments,
 };
 
 /// The simplex tolerance: `|Σ α − 1| ≤ SUM_ULPS · N · ε`, with `Σ α` summed in
-/// index order as a caller would.
+/// index order as a caller would, in the crate's float type.
 ///
-/// Why 4·N·ε is enough (ε = 2u, u = 2⁻⁵³ the unit roundoff): `normalise`
-/// divides by the maximum (exact up to u per weight, and a common factor that
-/// cancels), sums N terms (relative error ≤ (N−1)u) and divides each by the sum
-/// (u each), so its `Σ ŵ` is within about N·u of 1. The floor step
-/// `α = f + (1 − N f) ŵ` adds ≤ 3u per weight relative to the result and 2u on
-/// the spare mass. Summing the α again here costs another (N−1)u. In all
-/// ≤ (2N + 4)u = (N + 2)ε ≤ 3Nε for N ≥ 1; 4Nε leaves margin for the
-/// second-order terms. `Mixture::equal` (N roundings of 1/N) is within N·u.
+/// Why 4·N·ε is enough (ε = 2u, u the unit roundoff: 2⁻⁵³ in `f64`, 2⁻²⁴ in
+/// `f32`): `normalise` divides by the maximum (exact up to u per weight, and a
+/// common factor that cancels), sums N terms (relative error ≤ (N−1)u) and
+/// divides each by the sum (u each), so its `Σ ŵ` is within about N·u of 1.
+/// The floor step `α = f + (1 − N f) ŵ` adds ≤ 3u per weight relative to the
+/// result and 2u on the spare mass. Summing the α again here costs another
+/// (N−1)u. In all ≤ (2N + 4)u = (N + 2)ε ≤ 3Nε for N ≥ 1; 4Nε leaves margin
+/// for the second-order terms (`(N u)²`, below 10⁻¹¹ even in `f32`).
+/// `Mixture::uniform` (N roundings of 1/N) is within N·u.
 pub const SUM_ULPS: f64 = 4.0;
 
 /// Whether a floor is valid for `N` techniques as documented: `0 ≤ floor` and
-/// `N · floor ≤ 1`, the latter checked as `floor ≤ 1/N` in `f64` (so the equal
-/// weights `1/N` are never below the floor; see tests/fuzz_regressions.rs).
-pub fn floor_valid(n: usize, floor: f64) -> bool {
+/// `N · floor ≤ 1`, checked as `floor ≤ 1/N` in `f64` (so the equal weights
+/// `1/N` are never below the floor; see tests/fuzz_regressions.rs), as the
+/// documentation of `Error::InvalidFloor` says.
+///
+/// The floor is widened to `f64` first (exactly). For an `f32` floor (24
+/// significant bits) and `N ≤ 8`, `N · floor` is then exact and the test is
+/// the real-arithmetic condition `N · floor ≤ 1`: `fl32(1/3) = 0.33333334` is
+/// *above* 1/3, so it is refused for N = 3, and `0.3333333`, the largest `f32`
+/// below 1/3, is the largest valid floor. For `f64` floors it is the check the
+/// crate makes, equal to the real condition for N = 1, 2, 3, 8 (`fl(1/N) ≤ 1/N`).
+pub fn floor_valid<F: FuzzFloat>(n: usize, floor: F) -> bool {
+    let floor = floor.to_f64();
     floor >= 0.0 && floor <= 1.0 / n as f64 && n as f64 * floor <= 1.0
 }
 
-/// `4 · N · ε`.
-pub fn simplex_tolerance(n: usize) -> f64 {
-    SUM_ULPS * n as f64 * f64::EPSILON
+/// `4 · N · ε` of the float type.
+pub fn simplex_tolerance<F: FuzzFloat>(n: usize) -> f64 {
+    SUM_ULPS * n as f64 * F::eps()
 }
 
 /// α is on the simplex and at least `floor`: every α_i finite, `α_i ≥ floor`,
-/// `α_i ≥ 0`, `|Σ α − 1| ≤ 4 N ε`.
-pub fn mixture<const N: usize>(m: &Mixture<N>, floor: f64) {
+/// `α_i ≥ 0`, `|Σ α − 1| ≤ 4 N ε` (Σ in `F`, in index order).
+pub fn mixture<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, floor: F) {
     let a = m.as_array();
-    let mut sum = 0.0;
+    let tol = simplex_tolerance::<F>(N);
+    let mut sum = F::ZERO;
     for (i, &x) in a.iter().enumerate() {
         assert!(x.is_finite(), "α[{i}] = {x:e} not finite: {a:?}");
-        assert!(x >= 0.0, "α[{i}] = {x:e} negative: {a:?}");
+        assert!(x >= F::ZERO, "α[{i}] = {x:e} negative: {a:?}");
         assert!(x >= floor, "α[{i}] = {x:e} below the floor {floor:e}: {a:?}");
-        assert!(x <= 1.0 + simplex_tolerance(N), "α[{i}] = {x:e} above 1: {a:?}");
+        assert!(x.to_f64() <= 1.0 + tol, "α[{i}] = {x:e} above 1: {a:?}");
         sum += x;
     }
-    assert!(
-        (sum - 1.0).abs() <= simplex_tolerance(N),
-        "Σα − 1 = {:e} (bound {:e}): {a:?}",
-        sum - 1.0,
-        simplex_tolerance(N)
-    );
+    let excess = sum.to_f64() - 1.0;
+    assert!(excess.abs() <= tol, "Σα − 1 = {excess:e} (bound {tol:e}): {a:?}");
     assert_eq!(m.get(N), None);
     for (i, &x) in a.iter().enumerate() {
-        assert_eq!(m.get(i).map(f64::to_bits), Some(x.to_bits()));
+        assert_eq!(m.get(i).map(F::to_bits64), Some(x.to_bits64()));
     }
 }
 
 /// A valid [`RunningMoments`]: mean finite and at most `MAX_ABS`, sum of squared
 /// deviations finite, non-negative and at most `MAX / 2`, and every derived
 /// statistic defined exactly when documented and never NaN.
-pub fn running(r: &RunningMoments) {
+pub fn running<F: FuzzFloat>(r: &RunningMoments<F>) {
     let (n, mean, ssd) = (r.count(), r.mean(), r.sum_sq_dev());
-    assert!(mean.is_finite() && mean.abs() <= MAX_ABS, "mean {mean:e}");
-    assert!((0.0..=f64::MAX / 2.0).contains(&ssd), "ssd {ssd:e}");
+    assert!(n <= F::MAX_COUNT, "count {n} beyond the {} limit", F::NAME);
+    assert!(mean.is_finite() && mean.abs() <= F::MAX_ABS, "mean {mean:e}");
+    assert!(ssd >= F::ZERO && ssd <= F::MAX / lit(2.0), "ssd {ssd:e}");
     if n == 0 {
-        assert_eq!(mean.to_bits(), 0, "empty mean {mean:e}");
-        assert_eq!(ssd.to_bits(), 0, "empty ssd {ssd:e}");
+        assert_eq!(mean.to_bits64(), 0, "empty mean {mean:e}");
+        assert_eq!(ssd.to_bits64(), 0, "empty ssd {ssd:e}");
     }
     match r.variance() {
         None => assert!(n < 2),
         Some(v) => {
             assert!(n >= 2);
-            assert!(v.is_finite() && v >= 0.0, "variance {v:e}");
+            assert!(v.is_finite() && v >= F::ZERO, "variance {v:e}");
         }
     }
     match r.mean_square() {
         None => assert_eq!(n, 0),
-        Some(m2) => assert!(n > 0 && m2.is_finite() && m2 >= 0.0, "mean square {m2:e}"),
+        Some(m2) => assert!(n > 0 && m2.is_finite() && m2 >= F::ZERO, "mean square {m2:e}"),
     }
     match r.standard_error() {
         None => assert!(n < 2),
-        Some(se) => assert!(n >= 2 && se.is_finite() && se >= 0.0, "standard error {se:e}"),
+        Some(se) => assert!(n >= 2 && se.is_finite() && se >= F::ZERO, "standard error {se:e}"),
     }
 }
 
 /// Estimated moments of one technique: defined from two samples on, every field
 /// finite, and the ones rules need to be non-negative are.
-pub fn technique(t: &TechniqueAccumulator) {
+pub fn technique<F: FuzzFloat>(t: &TechniqueAccumulator<F>) {
     let (eq, own) = (t.balance_stream(), t.own_stream());
     assert_eq!(eq.count(), t.count());
     assert_eq!(own.count(), t.count());
@@ -103,7 +116,7 @@ pub fn technique(t: &TechniqueAccumulator) {
 
 /// What accumulated moments must satisfy to be fed to a rule: all finite, all
 /// but the means non-negative.
-pub fn moments_valid(m: &TechniqueMoments) {
+pub fn moments_valid<F: FuzzFloat>(m: &TechniqueMoments<F>) {
     for (name, x) in [("mu_eq", m.mu_eq), ("mu", m.mu)] {
         assert!(x.is_finite(), "{name} = {x:e}");
     }
@@ -113,22 +126,22 @@ pub fn moments_valid(m: &TechniqueMoments) {
         ("second_moment", m.second_moment),
         ("variance", m.variance),
     ] {
-        assert!(x.is_finite() && x >= 0.0, "{name} = {x:e}");
+        assert!(x.is_finite() && x >= F::ZERO, "{name} = {x:e}");
     }
 }
 
 /// An estimate a caller may use: value finite, at least one sample, standard
 /// error (and variance) never NaN and never negative.
-pub fn estimate(e: &Estimate) {
+pub fn estimate<F: FuzzFloat>(e: &Estimate<F>) {
     assert!(e.value.is_finite(), "estimate value {:e}", e.value);
     assert!(!e.standard_error.is_nan(), "standard error NaN");
-    assert!(e.standard_error >= 0.0, "standard error {:e}", e.standard_error);
+    assert!(e.standard_error >= F::ZERO, "standard error {:e}", e.standard_error);
     assert!(e.samples > 0);
     assert!(!e.variance().is_nan());
 }
 
 /// Every invariant of a [`SampleAllocator`].
-pub fn allocator<const N: usize>(s: &SampleAllocator<N>) {
+pub fn allocator<const N: usize, F: FuzzFloat>(s: &SampleAllocator<N, F>) {
     let config = s.config();
     assert!(config.validate().is_ok(), "a live state holds an invalid config");
     mixture(s.mixture(), config.get_floor());
@@ -144,7 +157,8 @@ pub fn allocator<const N: usize>(s: &SampleAllocator<N>) {
     assert!(s.moments(N).is_none());
     if let Some(e) = s.estimate() {
         estimate(&e);
-        assert!(e.value.abs() <= MAX_ABS, "one-sample mean {:e}", e.value);
+        assert!(e.value.abs() <= F::MAX_ABS, "one-sample mean {:e}", e.value);
+        assert!(e.samples <= F::MAX_COUNT, "{} one-sample contributions", e.samples);
         if e.samples >= 2 {
             assert!(
                 e.standard_error.is_finite(),
@@ -153,7 +167,7 @@ pub fn allocator<const N: usize>(s: &SampleAllocator<N>) {
                 e.samples
             );
         } else {
-            assert_eq!(e.standard_error, f64::INFINITY);
+            assert_eq!(e.standard_error, F::INFINITY);
         }
     }
 }
@@ -179,12 +193,12 @@ impl Bits {
     }
 
     /// Adds a float's bits.
-    pub fn float(&mut self, x: f64) -> &mut Self {
-        self.word(x.to_bits())
+    pub fn float<F: FuzzFloat>(&mut self, x: F) -> &mut Self {
+        self.word(x.to_bits64())
     }
 
     /// Adds an optional estimate.
-    pub fn estimate(&mut self, e: Option<Estimate>) -> &mut Self {
+    pub fn estimate<F: FuzzFloat>(&mut self, e: Option<Estimate<F>>) -> &mut Self {
         match e {
             None => self.word(u64::MAX),
             Some(e) => self.float(e.value).float(e.standard_error).word(e.samples),
@@ -207,7 +221,7 @@ impl Default for Bits {
 
 /// The bits of every float (and every count) readable from a state, hashed, so
 /// that "unchanged" can be checked bit for bit (`PartialEq` has `-0.0 == 0.0`).
-pub fn allocator_bits<const N: usize>(s: &SampleAllocator<N>) -> u64 {
+pub fn allocator_bits<const N: usize, F: FuzzFloat>(s: &SampleAllocator<N, F>) -> u64 {
     let mut h = Bits::new();
     for &a in s.alpha() {
         h.float(a);
@@ -233,7 +247,7 @@ pub fn allocator_bits<const N: usize>(s: &SampleAllocator<N>) -> u64 {
 }
 
 /// α, the configuration and the frozen flag, hashed.
-pub fn alpha_config_bits<const N: usize>(s: &SampleAllocator<N>) -> u64 {
+pub fn alpha_config_bits<const N: usize, F: FuzzFloat>(s: &SampleAllocator<N, F>) -> u64 {
     let mut h = Bits::new();
     for &a in s.alpha() {
         h.float(a);
@@ -242,7 +256,7 @@ pub fn alpha_config_bits<const N: usize>(s: &SampleAllocator<N>) -> u64 {
     h.finish()
 }
 
-fn config_bits<const N: usize>(s: &SampleAllocator<N>) -> u64 {
+fn config_bits<const N: usize, F: FuzzFloat>(s: &SampleAllocator<N, F>) -> u64 {
     let config = s.config();
     let mut h = Bits::new();
     for &c in config.get_costs() {
@@ -256,24 +270,24 @@ fn config_bits<const N: usize>(s: &SampleAllocator<N>) -> u64 {
 }
 
 /// Count, mean and sum of squared deviations as bits.
-pub fn running_bits(r: &RunningMoments) -> [u64; 3] {
-    [r.count(), r.mean().to_bits(), r.sum_sq_dev().to_bits()]
+pub fn running_bits<F: FuzzFloat>(r: &RunningMoments<F>) -> [u64; 3] {
+    [r.count(), r.mean().to_bits64(), r.sum_sq_dev().to_bits64()]
 }
 
 /// Every field as bits.
-pub fn moments_bits(m: &TechniqueMoments) -> [u64; 6] {
+pub fn moments_bits<F: FuzzFloat>(m: &TechniqueMoments<F>) -> [u64; 6] {
     [
-        m.mu_eq.to_bits(),
-        m.sigma_eq.to_bits(),
-        m.m_eq.to_bits(),
-        m.mu.to_bits(),
-        m.second_moment.to_bits(),
-        m.variance.to_bits(),
+        m.mu_eq.to_bits64(),
+        m.sigma_eq.to_bits64(),
+        m.m_eq.to_bits64(),
+        m.mu.to_bits64(),
+        m.second_moment.to_bits64(),
+        m.variance.to_bits64(),
     ]
 }
 
 /// The bits readable from a batch, hashed.
-pub fn batch_bits<const N: usize>(b: &Batch<N>) -> u64 {
+pub fn batch_bits<const N: usize, F: FuzzFloat>(b: &Batch<N, F>) -> u64 {
     let mut h = Bits::new();
     for (i, &n) in b.planned().iter().enumerate() {
         h.word(u64::from(n)).word(b.recorded(i));
@@ -289,7 +303,7 @@ pub fn batch_bits<const N: usize>(b: &Batch<N>) -> u64 {
 }
 
 /// The bits readable from a running estimate, hashed.
-pub fn running_estimate_bits(r: &RunningEstimate) -> u64 {
+pub fn running_estimate_bits<F: FuzzFloat>(r: &RunningEstimate<F>) -> u64 {
     let mut h = Bits::new();
     h.word(r.batches()).estimate(r.estimate());
     h.finish()
@@ -307,15 +321,15 @@ pub fn error_code(e: &Error) -> u64 {
 }
 
 /// A state and its bits before an operation, to check "unchanged" after it.
-pub struct Snapshot<const N: usize> {
-    state: SampleAllocator<N>,
+pub struct Snapshot<const N: usize, F: FuzzFloat> {
+    state: SampleAllocator<N, F>,
     bits: u64,
     alpha_config: u64,
 }
 
-impl<const N: usize> Snapshot<N> {
+impl<const N: usize, F: FuzzFloat> Snapshot<N, F> {
     /// Takes the snapshot.
-    pub fn of(s: &SampleAllocator<N>) -> Self {
+    pub fn of(s: &SampleAllocator<N, F>) -> Self {
         Snapshot {
             state: *s,
             bits: allocator_bits(s),
@@ -324,19 +338,19 @@ impl<const N: usize> Snapshot<N> {
     }
 
     /// The state at the time of the snapshot.
-    pub fn state(&self) -> &SampleAllocator<N> {
+    pub fn state(&self) -> &SampleAllocator<N, F> {
         &self.state
     }
 
     /// Asserts that `s` is the snapshotted state, by `==` and bit for bit.
-    pub fn assert_unchanged(&self, s: &SampleAllocator<N>, what: &str) {
+    pub fn assert_unchanged(&self, s: &SampleAllocator<N, F>, what: &str) {
         assert!(self.state == *s, "{what}: state changed (PartialEq)");
         assert_eq!(self.bits, allocator_bits(s), "{what}: state changed (bits)");
     }
 
     /// Asserts that α, the configuration and the frozen flag are unchanged bit
     /// for bit (what learning and merging must not touch).
-    pub fn assert_alpha_config_unchanged(&self, s: &SampleAllocator<N>, what: &str) {
+    pub fn assert_alpha_config_unchanged(&self, s: &SampleAllocator<N, F>, what: &str) {
         assert_eq!(
             self.alpha_config,
             alpha_config_bits(s),
@@ -351,7 +365,7 @@ impl<const N: usize> Snapshot<N> {
 /// order (index, `f` finite, each pdf finite then non-negative, not all zero,
 /// own pdf non-zero, ratios `f/S`, `f/p_i` at most `MAX_ABS`); `None` if the
 /// sample passes them.
-pub fn sample_error<const N: usize>(technique: usize, f: f64, pdfs: &[f64; N]) -> Option<Error> {
+pub fn sample_error<const N: usize, F: FuzzFloat>(technique: usize, f: F, pdfs: &[F; N]) -> Option<Error> {
     let Some(&own) = pdfs.get(technique) else {
         return Some(Error::TechniqueOutOfRange { technique, count: N });
     };
@@ -362,26 +376,192 @@ pub fn sample_error<const N: usize>(technique: usize, f: f64, pdfs: &[f64; N]) -
         if !p.is_finite() {
             return Some(Error::NonFinitePdf { technique: k });
         }
-        if *p < 0.0 {
+        if *p < F::ZERO {
             return Some(Error::NegativePdf { technique: k });
         }
     }
-    let sum = pdfs.iter().fold(0.0, |s, p| s + p);
-    if sum == 0.0 {
+    let sum = pdf_sum(pdfs);
+    if sum == F::ZERO {
         return Some(Error::AllPdfsZero);
     }
-    if own == 0.0 {
+    if own == F::ZERO {
         return Some(Error::ZeroPdf { technique });
     }
-    let within = |x: f64| x.abs() <= MAX_ABS;
+    let within = |x: F| x.abs() <= F::MAX_ABS;
     if !sum.is_finite() || !within(f / sum) || !within(f / own) {
         return Some(Error::Overflow);
     }
     None
 }
 
+/// `S = Σ_k p_k`, summed in index order as the crate documents.
+pub fn pdf_sum<const N: usize, F: FuzzFloat>(pdfs: &[F; N]) -> F {
+    pdfs.iter().fold(F::ZERO, |s, &p| s + p)
+}
+
+/// The two ratios a technique learns from a checked sample: `f/S` and `f/p_i`.
+pub fn ratios<const N: usize, F: FuzzFloat>(technique: usize, f: F, pdfs: &[F; N]) -> (F, F) {
+    (f / pdf_sum(pdfs), f / pdfs[technique])
+}
+
+/// Whether learning a checked sample overflows the drawing technique's
+/// accumulator (a running sum of squares beyond `MAX / 2`, or for `f32` a count
+/// beyond `u32::MAX`): the one documented reason for `learn` to refuse it.
+pub fn learning_overflows<const N: usize, F: FuzzFloat>(
+    s: &SampleAllocator<N, F>,
+    technique: usize,
+    f: F,
+    pdfs: &[F; N],
+) -> bool {
+    let (over_sum, over_own) = ratios(technique, f, pdfs);
+    let t = s
+        .technique(technique)
+        .expect("a checked sample's technique is in range");
+    match t.pushed(over_sum, over_own) {
+        Ok(_) => false,
+        Err(e) => {
+            assert_eq!(e, Error::Overflow, "TechniqueAccumulator::pushed of a checked sample");
+            true
+        }
+    }
+}
+
+/// What the one-sample contribution `f / q_α` of a checked sample may be.
+///
+/// `q_α = Σ α_k p_k` as the crate documents it (rounded, in index order) gives
+/// the contribution bit for bit as long as it is a normal number. When every
+/// `α_k p_k` is exactly zero the sample came from outside the mixture
+/// (`ZeroMixtureDensity`). In between, where the rounded sum underflowed to a
+/// subnormal or to zero although some `α_k p_k > 0`, the density is not zero
+/// and the contribution is the real `f / q_α` within the rounding of a few
+/// operations (it may still be `f / fl(q_α)` exactly, when that is not zero).
+#[derive(Clone, Copy, Debug)]
+pub enum Contribution<F> {
+    /// Every `α_k p_k` is exactly zero.
+    Zero,
+    /// `q_α` as rounded is normal: `Ok(f / q_α)`, or `Overflow` beyond `MAX_ABS`.
+    Exact(Result<F, Error>),
+    /// `q_α` underflowed: the rounded `f / q_α` if `q_α` is not zero, and
+    /// `reference`, the real `f / q_α` in `f64` (relative error below
+    /// `8 · 2⁻⁵³`), with the tolerance `tolerance` on it.
+    Underflow {
+        rounded: Option<Result<F, Error>>,
+        reference: f64,
+        tolerance: f64,
+    },
+}
+
+/// `f / q_α` rounded, or `Overflow` beyond `MAX_ABS` (`one_sample_balance`'s
+/// last step).
+fn bounded_ratio<F: FuzzFloat>(f: F, q: F) -> Result<F, Error> {
+    let c = f / q;
+    if c.abs() <= F::MAX_ABS {
+        Ok(c)
+    } else {
+        Err(Error::Overflow)
+    }
+}
+
+impl<F: FuzzFloat> Contribution<F> {
+    /// The model for a checked sample under mixture `m`.
+    pub fn of<const N: usize>(m: &Mixture<N, F>, f: F, pdfs: &[F; N]) -> Self {
+        let alpha = m.as_array();
+        if alpha.iter().zip(pdfs).all(|(&a, &p)| a == F::ZERO || p == F::ZERO) {
+            return Contribution::Zero;
+        }
+        let q = m.density(pdfs);
+        if q.is_normal() {
+            return Contribution::Exact(bounded_ratio(f, q));
+        }
+        // The real q_α in f64, scaled by 2^1000: here every α_k p_k is below
+        // about MIN_POSITIVE (the rounded sum is not normal), so with α_k ≤ 1 and
+        // α_k ≥ the smallest subnormal, (α_k 2^600)(p_k 2^400) neither
+        // overflows nor (but for both factors near the smallest subnormal of
+        // f64) underflows; for f32 inputs every product is exact.
+        let (hi, lo) = (<f64 as FuzzFloat>::pow2(600), <f64 as FuzzFloat>::pow2(400));
+        let q_ref = alpha
+            .iter()
+            .zip(pdfs)
+            .filter(|(&a, &p)| a != F::ZERO && p != F::ZERO)
+            .fold(0.0, |s, (a, p)| s + (a.to_f64() * hi) * (p.to_f64() * lo));
+        let reference = if f == F::ZERO {
+            0.0
+        } else {
+            // f/q = (f 2^400) / (q 2^1000) · 2^600. q_ref = 0 only if the α_k p_k
+            // are below 2^-2000: then |f/q| is beyond any MAX_ABS, and the
+            // division says so (±∞).
+            f.to_f64() * lo / q_ref * hi
+        };
+        // The crate's rounding of the real ratio, in a few operations of F
+        // (the N products and sum, a rescaling, the division): (N + 4)u, doubled
+        // for margin, plus one subnormal step for a result below MIN_POSITIVE.
+        let tolerance = (N as f64 + 4.0) * F::eps() * reference.abs() + F::subnormal_step();
+        Contribution::Underflow {
+            rounded: (q != F::ZERO).then(|| bounded_ratio(f, q)),
+            reference,
+            tolerance,
+        }
+    }
+
+    /// Whether a successful contribution `c` is one this model allows.
+    pub fn allows_value(&self, c: F) -> bool {
+        if !(c.is_finite() && c.abs() <= F::MAX_ABS) {
+            return false;
+        }
+        match *self {
+            Contribution::Zero => false,
+            Contribution::Exact(r) => r.map(F::to_bits64) == Ok(c.to_bits64()),
+            Contribution::Underflow {
+                rounded,
+                reference,
+                tolerance,
+            } => {
+                rounded.map(|r| r.map(F::to_bits64)) == Some(Ok(c.to_bits64()))
+                    || (c.to_f64() - reference).abs() <= tolerance
+            }
+        }
+    }
+
+    /// Whether the contribution may be refused as beyond `MAX_ABS`.
+    pub fn allows_overflow(&self) -> bool {
+        match *self {
+            Contribution::Zero => false,
+            Contribution::Exact(r) => r.is_err(),
+            Contribution::Underflow {
+                rounded,
+                reference,
+                tolerance,
+            } => rounded.is_some_and(|r| r.is_err()) || reference.abs() + tolerance > F::MAX_ABS.to_f64(),
+        }
+    }
+
+    /// Contributions the model allows, to try on an accumulator: the exact
+    /// one, or the reference and its tolerance bounds.
+    pub fn candidates(&self) -> Vec<F> {
+        match *self {
+            Contribution::Zero => vec![],
+            Contribution::Exact(r) => r.into_iter().collect(),
+            Contribution::Underflow {
+                rounded,
+                reference,
+                tolerance,
+            } => {
+                let mut c: Vec<F> = [reference - tolerance, reference, reference + tolerance]
+                    .iter()
+                    .map(|&x| F::from_f64(x))
+                    .filter(|x| x.is_finite() && x.abs() <= F::MAX_ABS)
+                    .collect();
+                c.extend(rounded.and_then(|r| r.ok()));
+                c
+            }
+        }
+    }
+}
+
 /// The largest absolute difference between two weight vectors (for
 /// rounding-level comparisons of mixtures).
-pub fn max_abs_diff<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
-    a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+pub fn max_abs_diff<const N: usize, F: FuzzFloat>(a: &[F; N], b: &[F; N]) -> f64 {
+    a.iter()
+        .zip(b)
+        .fold(0.0, |m, (x, y)| m.max((x.to_f64() - y.to_f64()).abs()))
 }

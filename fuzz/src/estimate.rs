@@ -12,25 +12,28 @@
 //! estimate; 2 the batch's estimates added and a new batch planned (N counts);
 //! 3 a merge of the second running estimate (or a copy of the first) into the
 //! first; 4 the allocator's estimate added to the second running estimate.
+//!
+//! Generic over the float type (`estimate` in `f64`, `estimate_f32` in `f32`,
+//! where an `Estimate` of `u64::MAX` samples already overflows `n²` in the
+//! running estimate's weighted variance).
 
-use crate::check;
+use crate::check::{self, Contribution};
+use crate::float::FuzzFloat;
 use crate::input::{self, first, Encoder};
-use crate::ops::{batch_checked, batch_record_checked, record_checked};
+use crate::ops::{batch_checked, batch_record_checked, record_checked, CheckedBatch, Tracked};
 use arbitrary::{Arbitrary, Result, Unstructured};
-use misalloc::{
-    one_sample_balance, Batch, Config, Error, Estimate, Mixture, Rule, RunningEstimate, SampleAllocator, MAX_ABS,
-};
+use misalloc::{one_sample_balance, Batch, Config, Error, Estimate, Mixture, Rule, RunningEstimate, SampleAllocator};
 
 /// The most steps one input runs.
 pub const MAX_STEPS: usize = 512;
 
 /// One step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Step {
+pub enum Step<F: FuzzFloat = f64> {
     /// A drawn sample.
-    Sample { technique: usize, f: f64, pdfs: [f64; 8] },
+    Sample { technique: usize, f: F, pdfs: [F; 8] },
     /// An arbitrary estimate for `RunningEstimate::add`.
-    Add(Estimate),
+    Add(Estimate<F>),
     /// Evaluate the batch, add its estimates, plan a new one.
     Flush([u32; 8]),
     /// Merge running estimates (`true`: a copy of the first into itself).
@@ -41,19 +44,19 @@ pub enum Step {
 
 /// A whole `estimate` input.
 #[derive(Clone, Debug, PartialEq)]
-pub struct EstimateInput {
+pub struct EstimateInput<F: FuzzFloat = f64> {
     /// The technique count.
     pub n: usize,
     /// Mixture weights (first N used; invalid weights mean equal weights).
-    pub weights: [f64; 8],
+    pub weights: [F; 8],
     /// Floor of the mixture and of the allocator (invalid: none / default).
-    pub floor: f64,
+    pub floor: F,
     /// The allocator's rule.
     pub rule: Rule,
     /// The first batch's planned counts.
     pub plan: [u32; 8],
     /// The steps.
-    pub steps: Vec<Step>,
+    pub steps: Vec<Step<F>>,
 }
 
 fn plan(u: &mut Unstructured, n: usize) -> Result<[u32; 8]> {
@@ -64,7 +67,7 @@ fn plan(u: &mut Unstructured, n: usize) -> Result<[u32; 8]> {
     Ok(p)
 }
 
-impl<'a> Arbitrary<'a> for EstimateInput {
+impl<'a, F: FuzzFloat> Arbitrary<'a> for EstimateInput<F> {
     fn arbitrary(u: &mut Unstructured<'a>) -> Result<Self> {
         let n = input::technique_count(u)?;
         let weights = input::array8(u, n, input::pos)?;
@@ -103,7 +106,7 @@ impl<'a> Arbitrary<'a> for EstimateInput {
     }
 }
 
-impl EstimateInput {
+impl<F: FuzzFloat> EstimateInput<F> {
     /// The bytes that decode to this input (for seeds).
     pub fn encode(&self) -> Vec<u8> {
         let n = self.n;
@@ -151,29 +154,29 @@ impl EstimateInput {
 }
 
 /// Runs an `estimate` input.
-pub fn run(input: &EstimateInput) {
+pub fn run<F: FuzzFloat>(input: &EstimateInput<F>) {
     match input.n {
-        1 => run_n::<1>(input),
-        2 => run_n::<2>(input),
-        3 => run_n::<3>(input),
-        _ => run_n::<8>(input),
+        1 => run_n::<1, F>(input),
+        2 => run_n::<2, F>(input),
+        3 => run_n::<3, F>(input),
+        _ => run_n::<8, F>(input),
     }
 }
 
 /// A running estimate with the range of the values added to it, to check that
 /// the combination is a weighted mean.
 #[derive(Clone, Copy, Debug)]
-struct Tracked {
-    run: RunningEstimate,
+struct Combined<F: FuzzFloat> {
+    run: RunningEstimate<F>,
     lo: f64,
     hi: f64,
     samples: u64,
 }
 
-impl Tracked {
+impl<F: FuzzFloat> Combined<F> {
     fn new() -> Self {
-        Tracked {
-            run: RunningEstimate::new(),
+        Combined {
+            run: RunningEstimate::empty(),
             lo: f64::INFINITY,
             hi: f64::NEG_INFINITY,
             samples: 0,
@@ -189,11 +192,14 @@ impl Tracked {
                 check::estimate(&e);
                 assert_eq!(e.samples, self.samples);
                 // A weighted mean lies within the values, up to the roundings
-                // of Σ n v, Σ n and the division (and n as f64).
+                // of Σ n v, Σ n and the division (and n as F, rounded for
+                // counts above 2^53 in f64 or 2^24 in f32: a weight off by u
+                // is still a weight, and the divisor's u is counted).
                 let scale = self.lo.abs().max(self.hi.abs());
-                let tol = 8.0 * (self.run.batches() as f64 + 2.0) * (f64::EPSILON * scale + 5e-324);
+                let tol = 8.0 * (self.run.batches() as f64 + 2.0) * (F::eps() * scale + F::subnormal_step());
+                let value = e.value.to_f64();
                 assert!(
-                    e.value >= self.lo - tol && e.value <= self.hi + tol,
+                    value >= self.lo - tol && value <= self.hi + tol,
                     "combined value {:e} outside [{:e}, {:e}]",
                     e.value,
                     self.lo,
@@ -206,17 +212,17 @@ impl Tracked {
     /// `add`: `InvalidEstimate` exactly for a non-finite value, a NaN or
     /// negative standard error, or no samples; `Overflow` otherwise possible;
     /// an error changes nothing.
-    fn add(&mut self, est: &Estimate) {
+    fn add(&mut self, est: &Estimate<F>) {
         let before = *self;
         let bits = check::running_estimate_bits(&self.run);
         let result = self.run.add(est);
-        let invalid = !(est.value.is_finite() && est.standard_error >= 0.0 && est.samples > 0);
+        let invalid = !(est.value.is_finite() && est.standard_error >= F::ZERO && est.samples > 0);
         match result {
             Ok(()) => {
                 assert!(!invalid, "add accepted {est:?}");
                 assert_eq!(self.run.batches(), before.run.batches() + 1);
-                self.lo = self.lo.min(est.value);
-                self.hi = self.hi.max(est.value);
+                self.lo = self.lo.min(est.value.to_f64());
+                self.hi = self.hi.max(est.value.to_f64());
                 self.samples += est.samples;
             }
             Err(e) => {
@@ -232,7 +238,7 @@ impl Tracked {
         self.check();
     }
 
-    fn merge(&mut self, other: &Tracked) {
+    fn merge(&mut self, other: &Combined<F>) {
         let before = *self;
         let bits = check::running_estimate_bits(&self.run);
         let other_bits = check::running_estimate_bits(&other.run);
@@ -258,78 +264,85 @@ impl Tracked {
 /// `one_sample_balance` exactly as documented: the sample checks, then
 /// `ZeroMixtureDensity` when `q_α = 0`, then `f / q_α`, refused with `Overflow`
 /// beyond `MAX_ABS`.
-pub fn one_sample_balance_checked<const N: usize>(m: &Mixture<N>, technique: usize, f: f64, pdfs: &[f64; N]) {
+pub fn one_sample_balance_checked<const N: usize, F: FuzzFloat>(
+    m: &Mixture<N, F>,
+    technique: usize,
+    f: F,
+    pdfs: &[F; N],
+) {
     let result = one_sample_balance(m, technique, f, pdfs);
-    let expected = match check::sample_error(technique, f, pdfs) {
-        Some(e) => Err(e),
+    let what = || format!("one_sample_balance({:?}, {technique}, {f:e}, {pdfs:?})", m.as_array());
+    match check::sample_error(technique, f, pdfs) {
+        Some(e) => assert_eq!(result, Err(e), "{}", what()),
         None => {
-            let q = m.density(pdfs);
-            if q == 0.0 {
-                Err(Error::ZeroMixtureDensity)
-            } else if (f / q).abs() <= MAX_ABS {
-                Ok(f / q)
-            } else {
-                Err(Error::Overflow)
+            let model = Contribution::of(m, f, pdfs);
+            match result {
+                Ok(c) => assert!(model.allows_value(c), "{}: {c:e}, expected {model:?}", what()),
+                Err(Error::ZeroMixtureDensity) => assert!(
+                    matches!(model, Contribution::Zero),
+                    "{}: ZeroMixtureDensity though Σ α_k p_k > 0 ({model:?})",
+                    what()
+                ),
+                Err(Error::Overflow) => assert!(model.allows_overflow(), "{}: Overflow, expected {model:?}", what()),
+                Err(e) => panic!("{}: {e:?}", what()),
             }
         }
-    };
-    assert_eq!(
-        result.map(f64::to_bits),
-        expected.map(f64::to_bits),
-        "one_sample_balance({:?}, {technique}, {f:e}, {pdfs:?})",
-        m.as_array()
-    );
+    }
     let q = m.density(pdfs);
-    let direct = m.as_array().iter().zip(pdfs).fold(0.0, |s, (a, p)| s + a * p);
-    assert_eq!(q.to_bits(), direct.to_bits(), "density is not Σ α_k p_k in index order");
+    let direct = m.as_array().iter().zip(pdfs).fold(F::ZERO, |s, (&a, &p)| s + a * p);
+    assert_eq!(
+        q.to_bits64(),
+        direct.to_bits64(),
+        "density is not Σ α_k p_k in index order"
+    );
 }
 
-fn run_n<const N: usize>(input: &EstimateInput) {
-    let weights: [f64; N] = first(&input.weights);
-    let base = crate::laws::from_weights_checked(weights).unwrap_or_else(|_| Mixture::equal());
+fn run_n<const N: usize, F: FuzzFloat>(input: &EstimateInput<F>) {
+    let weights: [F; N] = first(&input.weights);
+    let base = crate::laws::from_weights_checked(weights).unwrap_or_else(|_| Mixture::uniform());
     let mixture = crate::laws::with_floor_checked(&base, input.floor).unwrap_or(base);
-    let config = Config::<N>::new(input.rule);
+    let config = Config::<N, F>::new(input.rule);
     let config = if config.floor(input.floor).validate().is_ok() {
         config.floor(input.floor)
     } else {
         config
     };
-    let mut state = SampleAllocator::new(config).expect("valid configuration");
-    let mut batch = Batch::new(first(&input.plan));
-    let mut runs = [Tracked::new(), Tracked::new()];
+    let mut state = Tracked::new(SampleAllocator::new(config).expect("valid configuration"));
+    let mut batch = CheckedBatch::new(Batch::with_plan(first(&input.plan)));
+    let mut runs = [Combined::<F>::new(), Combined::<F>::new()];
     for step in &input.steps {
         match *step {
             Step::Sample { technique, f, ref pdfs } => {
-                let pdfs: [f64; N] = first(pdfs);
+                let pdfs: [F; N] = first(pdfs);
                 one_sample_balance_checked(&mixture, technique, f, &pdfs);
                 record_checked(&mut state, technique, f, &pdfs);
-                if state.update() == misalloc::Update::Updated {
-                    check::allocator(&state);
+                if state.mis.update() == misalloc::Update::Updated {
+                    check::allocator(&state.mis);
                 }
                 batch_record_checked(&mut batch, technique, f, &pdfs);
             }
             Step::Add(est) => runs[0].add(&est),
             Step::Flush(plan) => {
                 batch_checked(&batch);
-                if let Ok(e) = batch.balance() {
+                if let Ok(e) = batch.batch.balance() {
                     runs[0].add(&e);
                 }
-                if let Ok(e) = batch.equal_weights() {
+                if let Ok(e) = batch.batch.equal_weights() {
                     runs[1].add(&e);
                 }
-                batch = Batch::new(first(&plan));
+                batch = CheckedBatch::new(Batch::with_plan(first(&plan)));
             }
             Step::Merge(own) => {
                 let other = if own { runs[0] } else { runs[1] };
                 runs[0].merge(&other);
             }
             Step::AddOneSample => {
-                if let Some(e) = state.estimate() {
+                if let Some(e) = state.mis.estimate() {
                     runs[1].add(&e);
                 }
             }
         }
-        check::allocator(&state);
+        state.check();
         batch_checked(&batch);
         runs[0].check();
         runs[1].check();

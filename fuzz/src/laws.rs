@@ -1,27 +1,30 @@
 //! Checked calls of the functions that take a [`Mixture`]: each calls the
 //! public function and asserts its documented contract. Shared by the targets.
+//!
+//! Quotas and counts are compared in `f64` ([`FuzzFloat::to_f64`] is exact), so
+//! that an `f32` count above `2^24` is not rounded by the check itself; the
+//! tolerances are the crate's own rounding, in multiples of its `ε`.
 
 use crate::check;
+use crate::float::FuzzFloat;
 use crate::rng::FedRng;
-use misalloc::{
-    cost_budget, sample_budget, select, select_rng, spent, unit_interval, Error, Mixture, TechniqueSequence,
-};
+use misalloc::{cost_budget, sample_budget, select, select_rng, spent, Error, Mixture, TechniqueSequence};
 
 /// [`select`]: returns a technique in range with `α_i > 0`, the one the
 /// documented rule names (smallest `i` with `u < Σ_{k≤i} α_k`, summing only
 /// positive weights in index order; `u < 0` and NaN act as 0; `u` at or above
 /// the top returns the last technique with positive weight).
-pub fn select_checked<const N: usize>(m: &Mixture<N>, u: f64) -> usize {
+pub fn select_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, u: F) -> usize {
     let i = select(m, u);
     let a = m.as_array();
     assert!(i < N, "select({u:e}) = {i} out of range");
-    assert!(a[i] > 0.0, "select({u:e}) = {i} with α = 0: {a:?}");
-    let v = if u.is_nan() || u < 0.0 { 0.0 } else { u };
-    let mut cumulative = 0.0;
+    assert!(a[i] > F::ZERO, "select({u:e}) = {i} with α = 0: {a:?}");
+    let v = if u.is_nan() || u < F::ZERO { F::ZERO } else { u };
+    let mut cumulative = F::ZERO;
     let mut expected = None;
     let mut last_positive = 0;
     for (k, &x) in a.iter().enumerate() {
-        if x > 0.0 {
+        if x > F::ZERO {
             cumulative += x;
             last_positive = k;
             if expected.is_none() && v < cumulative {
@@ -33,15 +36,17 @@ pub fn select_checked<const N: usize>(m: &Mixture<N>, u: f64) -> usize {
     i
 }
 
-/// [`select_rng`]: draws exactly one `u64` and selects with `unit_interval` of it.
-pub fn select_rng_checked<const N: usize>(m: &Mixture<N>, words: &[u64]) -> usize {
+/// [`select_rng`]: draws exactly one `u64` and selects with the documented
+/// `unit_interval` of it (the top 53 bits over `2^53` for `f64`, the top 24
+/// over `2^24` for `f32`).
+pub fn select_rng_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, words: &[u64]) -> usize {
     let mut rng = FedRng::new(words.to_vec());
     let i = select_rng(m, &mut rng);
     assert_eq!(rng.draws, 1, "select_rng drew {} words", rng.draws);
     let bits = words.first().copied().unwrap_or(0);
-    let u = unit_interval(bits);
-    assert!((0.0..1.0).contains(&u), "unit_interval({bits:#x}) = {u:e}");
-    assert_eq!(u.to_bits(), ((bits >> 11) as f64 / 9_007_199_254_740_992.0).to_bits());
+    let u = F::unit_interval(bits);
+    assert!(u >= F::ZERO && u < F::ONE, "unit_interval({bits:#x}) = {u:e}");
+    assert_eq!(u.to_bits64(), F::documented_unit(bits).to_bits64());
     assert_eq!(i, select_checked(m, u));
     i
 }
@@ -50,7 +55,7 @@ pub fn select_rng_checked<const N: usize>(m: &Mixture<N>, words: &[u64]) -> usiz
 /// cannot give) `|N_i − α_i B| < 1` (so `α_i = 0` gets 0); with a minimum the
 /// budget allows, every `N_i` is at least it, and the counts are those without
 /// a minimum when every quota is at least the minimum.
-pub fn sample_budget_checked<const N: usize>(m: &Mixture<N>, budget: u32, min: u32) -> [u32; N] {
+pub fn sample_budget_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, budget: u32, min: u32) -> [u32; N] {
     let counts = sample_budget(m, budget, min);
     let a = m.as_array();
     let total: u64 = counts.iter().map(|&n| u64::from(n)).sum();
@@ -60,20 +65,22 @@ pub fn sample_budget_checked<const N: usize>(m: &Mixture<N>, budget: u32, min: u
         "sample_budget({budget}, {min}) = {counts:?} on {a:?}"
     );
     let b = f64::from(budget);
-    // α_i·B is computed with one rounding here and the crate's quota with a few
-    // more (renormalising by Σα): both within a few ulps of B.
-    let tol = check::simplex_tolerance(N) * b;
+    // α_i·B is computed here in f64 (one rounding, none for f32 inputs) and
+    // the crate's quota in F with a few more: renormalising by Σα (within the
+    // simplex tolerance of 1), the division and the product (2u), and for f32
+    // `B as f32` (u, above 2^24). Both are within 4Nε·B of the real α_i·B.
+    let tol = check::simplex_tolerance::<F>(N) * b;
     let plain = sample_budget(m, budget, 0);
     let fits = u64::from(min) * N as u64 <= u64::from(budget);
     if min == 0 || !fits {
         assert_eq!(counts, plain, "the minimum must be ignored when it does not fit");
         for (i, (&n, &x)) in counts.iter().zip(a).enumerate() {
-            let quota = x * b;
+            let quota = x.to_f64() * b;
             assert!(
                 (f64::from(n) - quota).abs() < 1.0 + tol,
                 "technique {i}: N = {n}, α B = {quota} (budget {budget}) on {a:?}"
             );
-            if x == 0.0 {
+            if x == F::ZERO {
                 assert_eq!(n, 0, "technique {i} with α = 0 got samples: {counts:?} on {a:?}");
             }
         }
@@ -84,9 +91,11 @@ pub fn sample_budget_checked<const N: usize>(m: &Mixture<N>, budget: u32, min: u
                 "technique {i}: {n} below the minimum {min}: {counts:?} on {a:?}"
             );
         }
+        // The crate compares its quota with `min as F` (rounded above 2^24 in
+        // f32, u): the margin 4Nε relative covers both roundings.
         let all_above = a
             .iter()
-            .all(|&x| x * b >= f64::from(min) * (1.0 + check::simplex_tolerance(N)));
+            .all(|&x| x.to_f64() * b >= f64::from(min) * (1.0 + check::simplex_tolerance::<F>(N)));
         if all_above {
             assert_eq!(
                 counts, plain,
@@ -99,46 +108,60 @@ pub fn sample_budget_checked<const N: usize>(m: &Mixture<N>, budget: u32, min: u
 
 /// [`cost_budget`]: `InvalidBudget` exactly for a NaN, infinite or negative
 /// budget, `InvalidCost` for the first bad cost; otherwise `Σ N_i c_i ≤ C`,
-/// `N_i < α_i T + 1` (`T = C / Σ α_i c_i`) and `N_i > α_i T − 1` unless the
-/// leftover budget cannot pay for one more sample of technique `i`.
-/// `BudgetTooLarge` only when some quota `α_i T` is at least `2^32` (or NaN);
-/// a zero budget gives zero counts.
-pub fn cost_budget_checked<const N: usize>(m: &Mixture<N>, costs: &[f64; N], budget: f64) -> Result<[u32; N], Error> {
+/// `N_i < α_i T + 1` (`T = C / Σ α_i c_i`) and `N_i > α_i T − 1` unless one
+/// more sample of technique `i` does not fit (`Σ N_k c_k ≤ C` summed in index
+/// order, the documented test). `BudgetTooLarge` only when some quota `α_i T`
+/// is at least `2^32` (or NaN); a zero budget gives zero counts.
+pub fn cost_budget_checked<const N: usize, F: FuzzFloat>(
+    m: &Mixture<N, F>,
+    costs: &[F; N],
+    budget: F,
+) -> Result<[u32; N], Error> {
     let result = cost_budget(m, costs, budget);
     let a = m.as_array();
-    if !(budget.is_finite() && budget >= 0.0) {
+    if !(budget.is_finite() && budget >= F::ZERO) {
         assert_eq!(result, Err(Error::InvalidBudget), "budget {budget:e}");
         return result;
     }
-    if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
+    if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > F::ZERO)) {
         assert_eq!(result, Err(Error::InvalidCost { technique }), "costs {costs:?}");
         return result;
     }
-    if budget == 0.0 {
+    if budget == F::ZERO {
         // Nothing to spend: no sample, whatever the costs (Σ N_i c_i ≤ 0 forces N = 0).
         assert_eq!(result, Ok([0; N]), "zero budget, α {a:?}, costs {costs:?}");
         return result;
     }
-    let unit = a.iter().zip(costs).fold(0.0, |s, (x, c)| s + x * c);
+    // The quotas as the crate forms them, in F and in the same order.
+    let unit = a.iter().zip(costs).fold(F::ZERO, |s, (&x, &c)| s + x * c);
     let samples = budget / unit;
     let quota = |i: usize| a[i] * samples;
     match result {
         Ok(counts) => {
             let used = spent(&counts, costs);
             assert!(used <= budget, "spent {used:e} > budget {budget:e}: {counts:?}");
-            let sum = counts.iter().zip(costs).fold(0.0, |s, (&n, c)| s + f64::from(n) * c);
-            assert_eq!(sum.to_bits(), used.to_bits(), "spent() is not Σ N_i c_i in index order");
+            let sum = counts
+                .iter()
+                .zip(costs)
+                .fold(F::ZERO, |s, (&n, &c)| s + F::from_u32(n) * c);
+            assert_eq!(
+                sum.to_bits64(),
+                used.to_bits64(),
+                "spent() is not Σ N_i c_i in index order"
+            );
             for (i, &n) in counts.iter().enumerate() {
-                let q = quota(i);
-                let tol = check::simplex_tolerance(N) * q.abs().max(1.0);
+                let q = quota(i).to_f64();
+                let tol = check::simplex_tolerance::<F>(N) * q.abs().max(1.0);
                 assert!(
                     f64::from(n) < q + 1.0 + tol,
                     "technique {i}: N = {n} ≥ α T + 1 = {} ({counts:?}, α {a:?}, c {costs:?}, C {budget:e})",
                     q + 1.0
                 );
                 if f64::from(n) <= q - 1.0 - tol {
+                    let mut more = counts;
+                    more[i] += 1;
                     assert!(
-                        used + costs[i] > budget,
+                        spent(&more, costs) > budget,
                         "technique {i}: N = {n} ≤ α T − 1 = {} but one more fits ({counts:?}, α {a:?}, c {costs:?}, C {budget:e})",
                         q - 1.0
                     );
@@ -148,7 +171,7 @@ pub fn cost_budget_checked<const N: usize>(m: &Mixture<N>, costs: &[f64; N], bud
         Err(Error::BudgetTooLarge) => {
             let big = (0..N).any(|i| {
                 let q = quota(i);
-                q.is_nan() || q >= 4_294_967_295.0
+                q.is_nan() || q.to_f64() >= 4_294_967_295.0
             });
             assert!(
                 big,
@@ -162,8 +185,9 @@ pub fn cost_budget_checked<const N: usize>(m: &Mixture<N>, costs: &[f64; N], bud
 }
 
 /// [`TechniqueSequence`]: never picks `α_i = 0`, and after every step `t`,
-/// `|n_i(t) − α_i t| < 1` for every technique (plus rounding of `α_i t`).
-pub fn sequence_checked<const N: usize>(m: &Mixture<N>, steps: u32) {
+/// `|n_i(t) − α_i t| < 1` for every technique (plus the crate's rounding of
+/// `α_i t` in its type, `4Nε·t`; `α_i t` is exact here in `f64` for `f32`).
+pub fn sequence_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, steps: u32) {
     let a = m.as_array();
     let mut seq = TechniqueSequence::new(*m);
     assert_eq!(seq.steps(), 0);
@@ -177,18 +201,18 @@ pub fn sequence_checked<const N: usize>(m: &Mixture<N>, steps: u32) {
             assert_eq!(twin.next(), Some(i), "Iterator::next differs from next_technique");
         }
         assert!(i < N, "sequence chose {i}");
-        assert!(a[i] > 0.0, "sequence chose technique {i} with α = 0: {a:?}");
+        assert!(a[i] > F::ZERO, "sequence chose technique {i} with α = 0: {a:?}");
         counts[i] += 1;
         assert_eq!(seq.counts(), &counts);
         assert_eq!(seq.steps(), t);
         let tf = t as f64;
-        let tol = check::simplex_tolerance(N) * tf;
+        let tol = check::simplex_tolerance::<F>(N) * tf;
         for (k, (&n, &x)) in counts.iter().zip(a).enumerate() {
-            let gap = n as f64 - x * tf;
+            let gap = n as f64 - x.to_f64() * tf;
             assert!(
                 gap.abs() < 1.0 + tol,
                 "step {t}: technique {k} chosen {n} times, α t = {} (gap {gap}) on {a:?}",
-                x * tf
+                x.to_f64() * tf
             );
         }
     }
@@ -200,9 +224,9 @@ pub fn sequence_checked<const N: usize>(m: &Mixture<N>, steps: u32) {
 /// [`Mixture::from_weights`]: `InvalidMixture` exactly for a NaN, infinite or
 /// negative weight, or all zero; otherwise on the simplex, zero weights stay
 /// zero, and `α_i ≈ w_i / Σ w` within a few ulps.
-pub fn from_weights_checked<const N: usize>(w: [f64; N]) -> Result<Mixture<N>, Error> {
+pub fn from_weights_checked<const N: usize, F: FuzzFloat>(w: [F; N]) -> Result<Mixture<N, F>, Error> {
     let result = Mixture::from_weights(w);
-    let invalid = w.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || w.iter().all(|x| *x == 0.0);
+    let invalid = w.iter().any(|x| !(x.is_finite() && *x >= F::ZERO)) || w.iter().all(|x| *x == F::ZERO);
     match result {
         Err(e) => {
             assert_eq!(e, Error::InvalidMixture);
@@ -214,17 +238,17 @@ pub fn from_weights_checked<const N: usize>(w: [f64; N]) -> Result<Mixture<N>, E
                 "from_weights({w:?}) accepted invalid weights: {:?}",
                 m.as_array()
             );
-            check::mixture(&m, 0.0);
-            let max = w.iter().fold(0.0_f64, |m, &x| m.max(x));
+            check::mixture(&m, F::ZERO);
+            let max = w.iter().fold(F::ZERO, |m, &x| m.max(x));
             let scaled = w.map(|x| x / max);
-            let total: f64 = scaled.iter().sum();
+            let total = scaled.iter().fold(F::ZERO, |s, &x| s + x);
             for (i, (&x, &s)) in m.as_array().iter().zip(&scaled).enumerate() {
-                if w[i] == 0.0 {
-                    assert_eq!(x, 0.0, "zero weight {i} got mass: {:?}", m.as_array());
+                if w[i] == F::ZERO {
+                    assert_eq!(x, F::ZERO, "zero weight {i} got mass: {:?}", m.as_array());
                 }
                 let want = s / total;
                 assert!(
-                    (x - want).abs() <= check::simplex_tolerance(N),
+                    (x.to_f64() - want.to_f64()).abs() <= check::simplex_tolerance::<F>(N),
                     "α[{i}] = {x:e}, w/Σw = {want:e} for {w:?}"
                 );
             }
@@ -236,7 +260,7 @@ pub fn from_weights_checked<const N: usize>(w: [f64; N]) -> Result<Mixture<N>, E
 /// [`Mixture::with_floor`]: `InvalidFloor` exactly unless the floor is valid
 /// ([`check::floor_valid`]); otherwise on the simplex, every weight at least the floor,
 /// and equal to `floor + (1 − N floor) α_i` within a few ulps.
-pub fn with_floor_checked<const N: usize>(m: &Mixture<N>, floor: f64) -> Result<Mixture<N>, Error> {
+pub fn with_floor_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, floor: F) -> Result<Mixture<N, F>, Error> {
     let result = m.with_floor(floor);
     let valid = check::floor_valid(N, floor);
     match result {
@@ -247,9 +271,10 @@ pub fn with_floor_checked<const N: usize>(m: &Mixture<N>, floor: f64) -> Result<
         Ok(f) => {
             assert!(valid, "with_floor({floor:e}) accepted an invalid floor");
             check::mixture(&f, floor);
-            let spare = 1.0 - N as f64 * floor;
+            let spare = F::ONE - F::from_usize(N) * floor;
             for (x, a) in f.as_array().iter().zip(m.as_array()) {
-                assert!((x - (floor + spare * a)).abs() <= check::simplex_tolerance(N));
+                let want = floor + spare * *a;
+                assert!((x.to_f64() - want.to_f64()).abs() <= check::simplex_tolerance::<F>(N));
             }
         }
     }

@@ -10,6 +10,7 @@
 //! length (byte × 4), then pairs of a uniform `u` ([`input::num`]) and an RNG
 //! word (`u64`) until the input ends (at most [`MAX_DRAWS`]).
 
+use crate::float::FuzzFloat;
 use crate::input::{self, first, Encoder};
 use crate::laws;
 use arbitrary::{Arbitrary, Result, Unstructured};
@@ -18,44 +19,49 @@ use misalloc::Mixture;
 /// The most `(u, word)` pairs one input runs.
 pub const MAX_DRAWS: usize = 64;
 
-/// A whole `mixture` input.
+/// A whole `mixture` input (`mixture` in `f64`, `mixture_f32` in `f32`).
 #[derive(Clone, Debug, PartialEq)]
-pub struct MixtureInput {
+pub struct MixtureInput<F: FuzzFloat = f64> {
     /// The technique count.
     pub n: usize,
     /// Weights (first N used).
-    pub weights: [f64; 8],
+    pub weights: [F; 8],
     /// The floor.
-    pub floor: f64,
+    pub floor: F,
     /// Costs (first N used).
-    pub costs: [f64; 8],
+    pub costs: [F; 8],
     /// Sample budget.
     pub budget: u32,
     /// Minimum per technique.
     pub min: u32,
     /// Cost budget.
-    pub cost_budget: f64,
+    pub cost_budget: F,
     /// Sequence length.
     pub steps: u32,
     /// Uniform numbers and RNG words.
-    pub draws: Vec<(f64, u64)>,
+    pub draws: Vec<(F, u64)>,
 }
 
-fn count(u: &mut Unstructured) -> Result<u32> {
+/// The first byte of a count that names one of `F`'s special counts (none
+/// for `f64`): for `f32`, bytes 240 … 251 are `u32::MAX`, `2^24`, ...
+/// ([`crate::float::SPECIAL_COUNTS_F32`]).
+pub const SPECIAL_COUNT_BYTE: u8 = 240;
+
+fn count<F: FuzzFloat>(u: &mut Unstructured) -> Result<u32> {
     Ok(match input::byte(u)? {
         255 => u32::arbitrary(u)?,
-        b => u32::from(b),
+        b => input::special_count::<F>(b, SPECIAL_COUNT_BYTE).unwrap_or(u32::from(b)),
     })
 }
 
-impl<'a> Arbitrary<'a> for MixtureInput {
+impl<'a, F: FuzzFloat> Arbitrary<'a> for MixtureInput<F> {
     fn arbitrary(u: &mut Unstructured<'a>) -> Result<Self> {
         let n = input::technique_count(u)?;
         let weights = input::array8(u, n, input::pos)?;
         let floor = input::frac(u, n)?;
         let costs = input::array8(u, n, input::pos)?;
-        let budget = count(u)?;
-        let min = count(u)?;
+        let budget = count::<F>(u)?;
+        let min = count::<F>(u)?;
         let cost_budget = input::num(u)?;
         let steps = u32::from(input::byte(u)?) * 4;
         let mut draws = Vec::new();
@@ -76,7 +82,7 @@ impl<'a> Arbitrary<'a> for MixtureInput {
     }
 }
 
-impl MixtureInput {
+impl<F: FuzzFloat> MixtureInput<F> {
     /// The bytes that decode to this input (for seeds).
     pub fn encode(&self) -> Vec<u8> {
         let n = self.n;
@@ -90,7 +96,12 @@ impl MixtureInput {
             e.pos(c);
         }
         for c in [self.budget, self.min] {
-            if c < 255 {
+            let special = F::SPECIAL_COUNTS.iter().position(|&s| s == c);
+            let first = u32::from(SPECIAL_COUNT_BYTE);
+            let shadowed = (first..first + F::SPECIAL_COUNTS.len() as u32).contains(&c);
+            if let Some(k) = special {
+                e.u8(SPECIAL_COUNT_BYTE + k as u8);
+            } else if c < 255 && !shadowed {
                 e.u8(c as u8);
             } else {
                 e.u8(255).u32(c);
@@ -105,21 +116,23 @@ impl MixtureInput {
 }
 
 /// Runs a `mixture` input.
-pub fn run(input: &MixtureInput) {
+pub fn run<F: FuzzFloat>(input: &MixtureInput<F>) {
     match input.n {
-        1 => run_n::<1>(input),
-        2 => run_n::<2>(input),
-        3 => run_n::<3>(input),
-        _ => run_n::<8>(input),
+        1 => run_n::<1, F>(input),
+        2 => run_n::<2, F>(input),
+        3 => run_n::<3, F>(input),
+        _ => run_n::<8, F>(input),
     }
 }
 
-fn run_n<const N: usize>(input: &MixtureInput) {
-    let equal = Mixture::<N>::equal();
-    crate::check::mixture(&equal, 1.0 / N as f64 * (1.0 - 1e-15));
-    let base = laws::from_weights_checked::<N>(first(&input.weights)).unwrap_or(equal);
+fn run_n<const N: usize, F: FuzzFloat>(input: &MixtureInput<F>) {
+    let equal = Mixture::<N, F>::uniform();
+    // fl(1/N) is within u of 1/N: at least 1/N · (1 − ε).
+    let below = F::ONE / F::from_usize(N) * (F::ONE - F::EPSILON);
+    crate::check::mixture(&equal, below);
+    let base = laws::from_weights_checked::<N, F>(first(&input.weights)).unwrap_or(equal);
     let floored = laws::with_floor_checked(&base, input.floor).ok();
-    let costs: [f64; N] = first(&input.costs);
+    let costs: [F; N] = first(&input.costs);
     for m in core::iter::once(base).chain(floored) {
         for &(u, word) in &input.draws {
             laws::select_checked(&m, u);

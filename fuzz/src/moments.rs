@@ -7,25 +7,29 @@
 //! accumulator of its part; `(x, y)` likewise into technique accumulators. At
 //! the end the parts are merged (Chan et al.) and compared with `all`.
 
+//!
+//! Generic over the float type (`moments` in `f64`, `moments_f32` in `f32`,
+//! whose `RunningMoments` carries Kahan-compensated sums; the bounds below
+//! hold for plain Welford and so for the compensated one too). Tolerances
+//! are computed in `f64` from the type's `ε` and subnormal spacing.
+
 use crate::check;
+use crate::float::FuzzFloat;
 use crate::input::{self, Encoder};
 use arbitrary::{Arbitrary, Result, Unstructured};
-use misalloc::{Error, RunningMoments, TechniqueAccumulator, MAX_ABS};
-
-/// The spacing of subnormals, the absolute rounding error below `MIN_POSITIVE`.
-const SUBNORMAL_STEP: f64 = 5e-324;
+use misalloc::{Error, RunningMoments, TechniqueAccumulator};
 
 /// The most values one input runs.
 pub const MAX_VALUES: usize = 1024;
 
 /// A whole `moments` input.
 #[derive(Clone, Debug, PartialEq)]
-pub struct MomentsInput {
+pub struct MomentsInput<F: FuzzFloat = f64> {
     /// `(x, y, part)`.
-    pub values: Vec<(f64, f64, u8)>,
+    pub values: Vec<(F, F, u8)>,
 }
 
-impl<'a> Arbitrary<'a> for MomentsInput {
+impl<'a, F: FuzzFloat> Arbitrary<'a> for MomentsInput<F> {
     fn arbitrary(u: &mut Unstructured<'a>) -> Result<Self> {
         let mut values = Vec::new();
         while !u.is_empty() && values.len() < MAX_VALUES {
@@ -35,7 +39,7 @@ impl<'a> Arbitrary<'a> for MomentsInput {
     }
 }
 
-impl MomentsInput {
+impl<F: FuzzFloat> MomentsInput<F> {
     /// The bytes that decode to this input (for seeds).
     pub fn encode(&self) -> Vec<u8> {
         let mut e = Encoder::new();
@@ -49,7 +53,7 @@ impl MomentsInput {
 /// `push`: `NonFiniteValue` for NaN or ±∞, `Overflow` beyond `MAX_ABS` (and
 /// possibly for a sum of squares that would pass `MAX / 2`); an error changes
 /// nothing; `pushed` agrees with `push` and changes nothing.
-fn push_checked(r: &mut RunningMoments, x: f64) -> bool {
+fn push_checked<F: FuzzFloat>(r: &mut RunningMoments<F>, x: F) -> bool {
     let before = *r;
     let bits = check::running_bits(r);
     let pure = r.pushed(x);
@@ -69,7 +73,7 @@ fn push_checked(r: &mut RunningMoments, x: f64) -> bool {
             } else {
                 // Beyond MAX_ABS always; within it only when Σ (x − x̄)² would pass MAX / 2.
                 assert_eq!(e, Error::Overflow);
-                if x.abs() <= MAX_ABS {
+                if x.abs() <= F::MAX_ABS {
                     assert!(before.count() > 0, "push({x:e}) into an empty accumulator overflowed");
                 }
             }
@@ -82,7 +86,7 @@ fn push_checked(r: &mut RunningMoments, x: f64) -> bool {
 
 /// `merge`: counts add; merging an empty accumulator (either way round) is the
 /// identity, bit for bit; an error (`Overflow`) changes nothing.
-fn merge_checked(a: &mut RunningMoments, b: &RunningMoments) -> bool {
+fn merge_checked<F: FuzzFloat>(a: &mut RunningMoments<F>, b: &RunningMoments<F>) -> bool {
     let before = *a;
     let bits = check::running_bits(a);
     let pure = a.merged(b);
@@ -113,12 +117,17 @@ fn merge_checked(a: &mut RunningMoments, b: &RunningMoments) -> bool {
     }
 }
 
+/// The tolerance `k · n · (ε · scale + subnormal step)` of the bounds below, in `f64`.
+fn rounding<F: FuzzFloat>(k: f64, n: f64, scale: f64) -> f64 {
+    k * n * (F::eps() * scale + F::subnormal_step())
+}
+
 /// Runs a `moments` input.
-pub fn run(input: &MomentsInput) {
-    let mut all = RunningMoments::new();
-    let mut parts = [RunningMoments::new(); 4];
-    let mut acc = TechniqueAccumulator::new();
-    let mut acc_parts = [TechniqueAccumulator::new(); 4];
+pub fn run<F: FuzzFloat>(input: &MomentsInput<F>) {
+    let mut all = RunningMoments::<F>::empty();
+    let mut parts = [RunningMoments::<F>::empty(); 4];
+    let mut acc = TechniqueAccumulator::<F>::empty();
+    let mut acc_parts = [TechniqueAccumulator::<F>::empty(); 4];
     let mut clean = true;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for &(x, y, p) in &input.values {
@@ -127,15 +136,15 @@ pub fn run(input: &MomentsInput) {
         let ok_part = push_checked(&mut parts[p], x);
         clean &= ok_all && ok_part;
         if ok_all {
-            lo = lo.min(x);
-            hi = hi.max(x);
+            lo = lo.min(x.to_f64());
+            hi = hi.max(x.to_f64());
             // Welford's mean stays within the values, up to one rounding per step.
             // (Plus one subnormal step per operation: below MIN_POSITIVE rounding is absolute.)
-            let tol = 4.0 * all.count() as f64 * (f64::EPSILON * lo.abs().max(hi.abs()) + SUBNORMAL_STEP);
+            let tol = rounding::<F>(4.0, all.count() as f64, lo.abs().max(hi.abs()));
+            let mean = all.mean().to_f64();
             assert!(
-                all.mean() >= lo - tol && all.mean() <= hi + tol,
-                "mean {:e} outside [{lo:e}, {hi:e}]",
-                all.mean()
+                mean >= lo - tol && mean <= hi + tol,
+                "mean {mean:e} outside [{lo:e}, {hi:e}]"
             );
         }
         for t in [&mut acc, &mut acc_parts[p]] {
@@ -155,11 +164,11 @@ pub fn run(input: &MomentsInput) {
         }
     }
     // Merge the parts in order and compare with the single pass.
-    let mut merged = RunningMoments::new();
+    let mut merged = RunningMoments::<F>::empty();
     for part in &parts {
         clean &= merge_checked(&mut merged, part);
     }
-    let mut acc_merged = TechniqueAccumulator::new();
+    let mut acc_merged = TechniqueAccumulator::<F>::empty();
     for part in &acc_parts {
         match acc_merged.merged(part) {
             Ok(next) => {
@@ -174,9 +183,9 @@ pub fn run(input: &MomentsInput) {
     let (ab, ba) = (parts[0].merged(&parts[1]), parts[1].merged(&parts[0]));
     if let (Ok(ab), Ok(ba)) = (ab, ba) {
         assert_eq!(ab.count(), ba.count());
-        let scale = parts[0].mean().abs().max(parts[1].mean().abs());
+        let scale = parts[0].mean().to_f64().abs().max(parts[1].mean().to_f64().abs());
         assert!(
-            (ab.mean() - ba.mean()).abs() <= 4.0 * (f64::EPSILON * scale + SUBNORMAL_STEP),
+            (ab.mean().to_f64() - ba.mean().to_f64()).abs() <= rounding::<F>(4.0, 1.0, scale),
             "{ab:?} vs {ba:?}"
         );
     }
@@ -187,16 +196,16 @@ pub fn run(input: &MomentsInput) {
     let n = all.count() as f64;
     let max = lo.abs().max(hi.abs());
     if all.count() > 0 {
-        let mean_tol = 8.0 * n * (f64::EPSILON * max + SUBNORMAL_STEP);
+        let mean_tol = rounding::<F>(8.0, n, max);
         assert!(
-            (merged.mean() - all.mean()).abs() <= mean_tol,
+            (merged.mean().to_f64() - all.mean().to_f64()).abs() <= mean_tol,
             "merged mean {:e} vs sequential {:e}",
             merged.mean(),
             all.mean()
         );
-        let ssd_tol = 32.0 * n * (f64::EPSILON * (n * max * max) + SUBNORMAL_STEP);
+        let ssd_tol = rounding::<F>(32.0, n, n * max * max);
         assert!(
-            (merged.sum_sq_dev() - all.sum_sq_dev()).abs() <= ssd_tol,
+            (merged.sum_sq_dev().to_f64() - all.sum_sq_dev().to_f64()).abs() <= ssd_tol,
             "merged ssd {:e} vs sequential {:e} (tol {ssd_tol:e})",
             merged.sum_sq_dev(),
             all.sum_sq_dev()

@@ -5,14 +5,21 @@
 //! Input: technique count byte (1, 2, 3, 8), the two configurations, then
 //! operations until the input ends (at most [`MAX_OPS`]). See [`Op`] for the
 //! operation codes.
+//!
+//! Generic over the float type: `ops` runs it in `f64`, `ops_f32` in `f32`
+//! (whose count codes also name counts around `2^24` and `u32::MAX` with one
+//! byte, and whose self-merges reach the `u32` sample-count limit after 32
+//! doublings).
 
-use crate::check::{self, Snapshot};
+use crate::check::{self, Contribution, Snapshot};
+use crate::float::{lit, FuzzFloat};
 use crate::input::{self, first, Encoder};
 use crate::laws;
 use crate::rng::SplitMix;
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{
-    allocate, one_sample_balance, unit_interval, Batch, Config, Error, Rule, SampleAllocator, TechniqueMoments, Update,
+    allocate, one_sample_balance, Batch, Config, Error, Mixture, Rule, RunningMoments, SampleAllocator,
+    TechniqueMoments, Update,
 };
 use rand_core::Rng;
 
@@ -21,13 +28,13 @@ pub const MAX_OPS: usize = 512;
 
 /// A configuration as read from the input (not yet validated).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ConfigIn {
+pub struct ConfigIn<F: FuzzFloat = f64> {
     /// The rule.
     pub rule: Rule,
     /// Costs (first N used), [`input::pos`]-coded.
-    pub costs: [f64; 8],
+    pub costs: [F; 8],
     /// Floor, [`input::frac`]-coded.
-    pub floor: f64,
+    pub floor: F,
     /// Warm-up: one byte, 255 meaning `u64::MAX`.
     pub warmup: u64,
 }
@@ -54,25 +61,25 @@ pub enum MergeKind {
 
 /// One operation. Tag byte modulo 16, in this order.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Op {
+pub enum Op<F: FuzzFloat = f64> {
     /// 0: `record` (who byte, technique, `f` as [`input::val`], N pdfs as [`input::pos`]).
     Record {
         who: Who,
         technique: usize,
-        f: f64,
-        pdfs: [f64; 8],
+        f: F,
+        pdfs: [F; 8],
     },
     /// 1: `learn` (same fields).
     Learn {
         who: Who,
         technique: usize,
-        f: f64,
-        pdfs: [f64; 8],
+        f: F,
+        pdfs: [F; 8],
     },
     /// 2: `main.record_batch` into the batch (technique, f, pdfs).
-    RecordBatch { technique: usize, f: f64, pdfs: [f64; 8] },
+    RecordBatch { technique: usize, f: F, pdfs: [F; 8] },
     /// 3: `Batch::record` (technique, f, pdfs).
-    BatchRecord { technique: usize, f: f64, pdfs: [f64; 8] },
+    BatchRecord { technique: usize, f: F, pdfs: [F; 8] },
     /// 4: the batch becomes `main.plan_batch(budget, min)` (two counts).
     PlanBatch { budget: u32, min: u32 },
     /// 5: `update`.
@@ -82,13 +89,13 @@ pub enum Op {
     /// 7: `unfreeze`.
     Unfreeze(Who),
     /// 8: `main.select(u)` (`u` a [`input::num`]).
-    Select(f64),
+    Select(F),
     /// 9: `main.select_rng` from an RNG fed with one input `u64`.
     SelectRng(u64),
     /// 10: `main.sample_budget(budget, min)` (two counts).
     SampleBudget { budget: u32, min: u32 },
     /// 11: `main.cost_budget(budget)` (a [`input::num`]).
-    CostBudget(f64),
+    CostBudget(F),
     /// 12: merge (kind byte).
     Merge(MergeKind),
     /// 13: a [`misalloc::TechniqueSequence`] on main's α for `byte` steps.
@@ -101,7 +108,7 @@ pub enum Op {
         seed: u64,
         count: u8,
         integrand: u8,
-        scale: f64,
+        scale: F,
     },
     /// 15: the state is rebuilt from its configuration.
     Reset(Who),
@@ -109,31 +116,32 @@ pub enum Op {
 
 /// A whole `ops` input.
 #[derive(Clone, Debug, PartialEq)]
-pub struct OpsInput {
+pub struct OpsInput<F: FuzzFloat = f64> {
     /// The technique count.
     pub n: usize,
     /// The configuration of `main`.
-    pub main: ConfigIn,
+    pub main: ConfigIn<F>,
     /// The configuration of `other`.
-    pub other: ConfigIn,
+    pub other: ConfigIn<F>,
     /// The operations.
-    pub ops: Vec<Op>,
+    pub ops: Vec<Op<F>>,
 }
 
-/// A count: byte `b < 192` is `b`, else the next `u32`.
-fn count(u: &mut Unstructured) -> Result<u32> {
+/// A count: byte `b < 192` is `b`; for `f32` the next bytes name its special
+/// counts ([`crate::float::SPECIAL_COUNTS_F32`]: `u32::MAX`, `2^24`, ...);
+/// any other byte is followed by the `u32`.
+fn count<F: FuzzFloat>(u: &mut Unstructured) -> Result<u32> {
     Ok(match input::byte(u)? {
         b @ 0..=191 => u32::from(b),
-        _ => u32::arbitrary(u)?,
+        b => match input::special_count::<F>(b, 192) {
+            Some(c) => c,
+            None => u32::arbitrary(u)?,
+        },
     })
 }
 
-fn encode_count(e: &mut Encoder, x: u32) {
-    if x < 192 {
-        e.u8(x as u8);
-    } else {
-        e.u8(0xff).u32(x);
-    }
+fn encode_count<F: FuzzFloat>(e: &mut Encoder, x: u32) {
+    e.count::<F>(x, 192, 0xff);
 }
 
 fn who(u: &mut Unstructured) -> Result<Who> {
@@ -144,7 +152,7 @@ fn who(u: &mut Unstructured) -> Result<Who> {
     })
 }
 
-fn config_in(u: &mut Unstructured, n: usize) -> Result<ConfigIn> {
+fn config_in<F: FuzzFloat>(u: &mut Unstructured, n: usize) -> Result<ConfigIn<F>> {
     let rule = input::rule(u)?;
     let costs = input::array8(u, n, input::pos)?;
     let floor = input::frac(u, n)?;
@@ -160,14 +168,14 @@ fn config_in(u: &mut Unstructured, n: usize) -> Result<ConfigIn> {
     })
 }
 
-fn sample(u: &mut Unstructured, n: usize) -> Result<(usize, f64, [f64; 8])> {
+fn sample<F: FuzzFloat>(u: &mut Unstructured, n: usize) -> Result<(usize, F, [F; 8])> {
     let technique = input::technique(u, n)?;
     let f = input::val(u)?;
     let pdfs = input::array8(u, n, input::pos)?;
     Ok((technique, f, pdfs))
 }
 
-fn op(u: &mut Unstructured, n: usize) -> Result<Op> {
+fn op<F: FuzzFloat>(u: &mut Unstructured, n: usize) -> Result<Op<F>> {
     Ok(match input::byte(u)? % 16 {
         0 => {
             let w = who(u)?;
@@ -198,8 +206,8 @@ fn op(u: &mut Unstructured, n: usize) -> Result<Op> {
             Op::BatchRecord { technique, f, pdfs }
         }
         4 => Op::PlanBatch {
-            budget: count(u)?,
-            min: count(u)?,
+            budget: count::<F>(u)?,
+            min: count::<F>(u)?,
         },
         5 => Op::Update(who(u)?),
         6 => Op::Freeze(who(u)?),
@@ -207,8 +215,8 @@ fn op(u: &mut Unstructured, n: usize) -> Result<Op> {
         8 => Op::Select(input::num(u)?),
         9 => Op::SelectRng(u64::arbitrary(u)?),
         10 => Op::SampleBudget {
-            budget: count(u)?,
-            min: count(u)?,
+            budget: count::<F>(u)?,
+            min: count::<F>(u)?,
         },
         11 => Op::CostBudget(input::num(u)?),
         12 => Op::Merge(match input::byte(u)? % 3 {
@@ -228,7 +236,7 @@ fn op(u: &mut Unstructured, n: usize) -> Result<Op> {
     })
 }
 
-impl<'a> Arbitrary<'a> for OpsInput {
+impl<'a, F: FuzzFloat> Arbitrary<'a> for OpsInput<F> {
     fn arbitrary(u: &mut Unstructured<'a>) -> Result<Self> {
         let n = input::technique_count(u)?;
         let main = config_in(u, n)?;
@@ -241,7 +249,7 @@ impl<'a> Arbitrary<'a> for OpsInput {
     }
 }
 
-impl OpsInput {
+impl<F: FuzzFloat> OpsInput<F> {
     /// The bytes that decode to this input (for seeds).
     pub fn encode(&self) -> Vec<u8> {
         let mut e = Encoder::new();
@@ -260,7 +268,7 @@ impl OpsInput {
             });
         }
         let who = |w: Who| if w == Who::Main { 0 } else { 1 };
-        let sample = |e: &mut Encoder, t: usize, f: f64, pdfs: &[f64; 8]| {
+        let sample = |e: &mut Encoder, t: usize, f: F, pdfs: &[F; 8]| {
             e.technique(t).val(f);
             for &p in &pdfs[..n] {
                 e.pos(p);
@@ -296,8 +304,8 @@ impl OpsInput {
                 }
                 Op::PlanBatch { budget, min } => {
                     e.u8(4);
-                    encode_count(&mut e, budget);
-                    encode_count(&mut e, min);
+                    encode_count::<F>(&mut e, budget);
+                    encode_count::<F>(&mut e, min);
                 }
                 Op::Update(w) => {
                     e.u8(5).u8(who(w));
@@ -316,8 +324,8 @@ impl OpsInput {
                 }
                 Op::SampleBudget { budget, min } => {
                     e.u8(10);
-                    encode_count(&mut e, budget);
-                    encode_count(&mut e, min);
+                    encode_count::<F>(&mut e, budget);
+                    encode_count::<F>(&mut e, min);
                 }
                 Op::CostBudget(x) => {
                     e.u8(11).num(x);
@@ -347,21 +355,21 @@ impl OpsInput {
 }
 
 /// Runs an `ops` input, panicking on any broken invariant.
-pub fn run(input: &OpsInput) {
+pub fn run<F: FuzzFloat>(input: &OpsInput<F>) {
     match input.n {
-        1 => run_n::<1>(input),
-        2 => run_n::<2>(input),
-        3 => run_n::<3>(input),
-        _ => run_n::<8>(input),
+        1 => run_n::<1, F>(input),
+        2 => run_n::<2, F>(input),
+        3 => run_n::<3, F>(input),
+        _ => run_n::<8, F>(input),
     }
 }
 
 /// The configuration, or the error `SampleAllocator::new` must give for it:
 /// the first bad cost, then the floor, then the warm-up.
-fn config<const N: usize>(c: &ConfigIn) -> (Config<N>, Option<Error>) {
-    let costs: [f64; N] = first(&c.costs);
-    let config = Config::<N>::new(c.rule).costs(costs).floor(c.floor).warmup(c.warmup);
-    let expected = if let Some(technique) = costs.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+fn config<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> (Config<N, F>, Option<Error>) {
+    let costs: [F; N] = first(&c.costs);
+    let config = Config::<N, F>::new(c.rule).costs(costs).floor(c.floor).warmup(c.warmup);
+    let expected = if let Some(technique) = costs.iter().position(|x| !(x.is_finite() && *x > F::ZERO)) {
         Some(Error::InvalidCost { technique })
     } else if !check::floor_valid(N, c.floor) {
         Some(Error::InvalidFloor)
@@ -375,8 +383,8 @@ fn config<const N: usize>(c: &ConfigIn) -> (Config<N>, Option<Error>) {
 
 /// A state for the configuration, or (if it is invalid, which `new` must
 /// report exactly) the default configuration for its rule.
-fn build<const N: usize>(c: &ConfigIn) -> SampleAllocator<N> {
-    let (config, expected) = config::<N>(c);
+fn build<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> Tracked<N, F> {
+    let (config, expected) = config::<N, F>(c);
     assert_eq!(config.validate().err(), expected, "Config::validate for {c:?}");
     let state = match (SampleAllocator::new(config), expected) {
         (Ok(s), None) => s,
@@ -386,25 +394,153 @@ fn build<const N: usize>(c: &ConfigIn) -> SampleAllocator<N> {
         }
         (r, want) => panic!("SampleAllocator::new for {c:?}: {r:?}, expected error {want:?}"),
     };
-    let fresh = state;
-    assert_eq!(fresh.samples(), [0; N]);
-    assert!(fresh.estimate().is_none());
-    assert!(!fresh.is_frozen());
-    assert_eq!(fresh.alpha(), misalloc::Mixture::<N>::equal().as_array());
-    check::allocator(&fresh);
-    state
+    let fresh = Tracked::new(state);
+    assert_eq!(fresh.mis.samples(), [0; N]);
+    assert!(fresh.mis.estimate().is_none());
+    assert!(!fresh.mis.is_frozen());
+    assert_eq!(fresh.mis.alpha(), Mixture::<N, F>::uniform().as_array());
+    fresh.check();
+    fresh
 }
 
-struct World<const N: usize> {
-    main: SampleAllocator<N>,
-    other: SampleAllocator<N>,
-    main_config: ConfigIn,
-    other_config: ConfigIn,
-    batch: Batch<N>,
+/// A state and the shadow of its one-sample stream: every contribution
+/// `record` accepted, pushed (and merged, and reset) exactly as the crate
+/// documents its running one-sample estimate, so that the estimate can be
+/// checked bit for bit and a refusal with `Overflow` attributed to its cause.
+#[derive(Clone, Copy, Debug)]
+pub struct Tracked<const N: usize, F: FuzzFloat> {
+    /// The state.
+    pub mis: SampleAllocator<N, F>,
+    /// Its one-sample stream, as the harness recorded it.
+    pub one_sample: RunningMoments<F>,
 }
 
-impl<const N: usize> World<N> {
-    fn state(&mut self, who: Who) -> &mut SampleAllocator<N> {
+impl<const N: usize, F: FuzzFloat> Tracked<N, F> {
+    /// A state that has recorded nothing.
+    pub fn new(mis: SampleAllocator<N, F>) -> Self {
+        assert!(mis.estimate().is_none(), "a new state has an estimate");
+        Tracked {
+            mis,
+            one_sample: RunningMoments::empty(),
+        }
+    }
+
+    /// Every invariant of the state, and its estimate is the shadow's
+    /// (`estimate()` is the stream's mean, `s/√n` or `+∞` below two, and its count).
+    pub fn check(&self) {
+        check::allocator(&self.mis);
+        let shadow = &self.one_sample;
+        match self.mis.estimate() {
+            None => assert_eq!(shadow.count(), 0, "no estimate after {} contributions", shadow.count()),
+            Some(e) => {
+                assert_eq!(e.samples, shadow.count(), "one-sample count");
+                assert_eq!(
+                    e.value.to_bits64(),
+                    shadow.mean().to_bits64(),
+                    "one-sample mean {e:?} vs {shadow:?}"
+                );
+                let se = shadow.standard_error().unwrap_or(F::INFINITY);
+                assert_eq!(
+                    e.standard_error.to_bits64(),
+                    se.to_bits64(),
+                    "one-sample standard error {e:?} vs {shadow:?}"
+                );
+            }
+        }
+    }
+}
+
+/// One stratum of a batch as the harness saw it: the samples recorded and
+/// the sum and largest magnitude of their estimator terms, in `f64`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Stratum {
+    n: u64,
+    sum: f64,
+    max: f64,
+}
+
+impl Stratum {
+    fn add(&mut self, term: f64) {
+        self.n += 1;
+        self.sum += term;
+        self.max = self.max.max(term.abs());
+    }
+}
+
+/// A batch and, per technique, the reference sums of what it recorded, to
+/// check the values of both estimators (paper eqs. 12 and 19).
+#[derive(Clone, Copy, Debug)]
+pub struct CheckedBatch<const N: usize, F: FuzzFloat> {
+    /// The batch.
+    pub batch: Batch<N, F>,
+    balance: [Stratum; N],
+    equal_weights: [Stratum; N],
+}
+
+impl<const N: usize, F: FuzzFloat> CheckedBatch<N, F> {
+    /// An empty batch with this plan.
+    pub fn new(batch: Batch<N, F>) -> Self {
+        assert!((0..N).all(|i| batch.recorded(i) == 0), "a new batch holds samples");
+        CheckedBatch {
+            batch,
+            balance: [Stratum::default(); N],
+            equal_weights: [Stratum::default(); N],
+        }
+    }
+
+    /// Records, in the reference, a sample the batch accepted: the balance
+    /// term `N_i f / Σ_k N_k p_k` in `f64`, scaled by the largest planned pdf
+    /// `M` (`N_i (f/M) / Σ_k N_k (p_k/M)`, where `f/M ≤ f/p_i ≤ MAX_ABS` and the
+    /// denominator is at least 1, so nothing overflows), relative error below
+    /// `(N + 3) · 2⁻⁵³`; and the equal-weight term `f / S` as the crate forms it.
+    fn accepted(&mut self, technique: usize, f: F, pdfs: &[F; N]) {
+        let planned = self.batch.planned();
+        let largest = planned
+            .iter()
+            .zip(pdfs)
+            .filter(|(&n, _)| n > 0)
+            .fold(0.0_f64, |m, (_, p)| m.max(p.to_f64()));
+        let denominator = planned
+            .iter()
+            .zip(pdfs)
+            .fold(0.0, |s, (&n, p)| s + f64::from(n) * (p.to_f64() / largest));
+        let term = f64::from(planned[technique]) * (f.to_f64() / largest) / denominator;
+        self.balance[technique].add(term);
+        self.equal_weights[technique].add(check::ratios(technique, f, pdfs).0.to_f64());
+    }
+
+    /// An estimate's value against the reference: `Σ_i mean_i` over the
+    /// strata with samples, within the crate's rounding of each term (at most
+    /// `(N + 2)ε` relative: N products and conversions, the sum, the division
+    /// and the factor `N_i`), of each Welford mean (`1.5 n_i ε · max|term|`), of
+    /// the sum of means (`N u`), and the reference's own (the same order in
+    /// `f64`): in all below `4 (N + n_i + 1) ε · max_i` per stratum, plus one
+    /// subnormal step per operation.
+    fn assert_value(strata: &[Stratum; N], value: F, what: &str) {
+        let reference: f64 = strata.iter().filter(|s| s.n > 0).map(|s| s.sum / s.n as f64).sum();
+        let ops: f64 = strata.iter().map(|s| s.n as f64 * (N as f64 + 4.0)).sum();
+        let tol = strata
+            .iter()
+            .map(|s| 4.0 * (N as f64 + s.n as f64 + 1.0) * F::eps() * s.max)
+            .sum::<f64>()
+            + 4.0 * ops * F::subnormal_step();
+        assert!(
+            (value.to_f64() - reference).abs() <= tol,
+            "{what} estimate {value:e}, reference Σ mean_i = {reference:e} (tolerance {tol:e}) from {strata:?}"
+        );
+    }
+}
+
+struct World<const N: usize, F: FuzzFloat> {
+    main: Tracked<N, F>,
+    other: Tracked<N, F>,
+    main_config: ConfigIn<F>,
+    other_config: ConfigIn<F>,
+    batch: CheckedBatch<N, F>,
+}
+
+impl<const N: usize, F: FuzzFloat> World<N, F> {
+    fn state(&mut self, who: Who) -> &mut Tracked<N, F> {
         match who {
             Who::Main => &mut self.main,
             Who::Other => &mut self.other,
@@ -412,24 +548,24 @@ impl<const N: usize> World<N> {
     }
 }
 
-fn run_n<const N: usize>(input: &OpsInput) {
-    let mut w = World::<N> {
-        main: build::<N>(&input.main),
-        other: build::<N>(&input.other),
+fn run_n<const N: usize, F: FuzzFloat>(input: &OpsInput<F>) {
+    let main = build::<N, F>(&input.main);
+    let mut w = World::<N, F> {
+        main,
+        other: build::<N, F>(&input.other),
         main_config: input.main,
         other_config: input.other,
-        batch: Batch::new([0; N]),
+        batch: CheckedBatch::new(main.mis.plan_batch(16, 1)),
     };
-    w.batch = w.main.plan_batch(16, 1);
     for op in &input.ops {
         apply(&mut w, op);
-        check::allocator(&w.main);
-        check::allocator(&w.other);
+        w.main.check();
+        w.other.check();
         batch_checked(&w.batch);
     }
 }
 
-fn apply<const N: usize>(w: &mut World<N>, op: &Op) {
+fn apply<const N: usize, F: FuzzFloat>(w: &mut World<N, F>, op: &Op<F>) {
     match *op {
         Op::Record {
             who,
@@ -445,26 +581,25 @@ fn apply<const N: usize>(w: &mut World<N>, op: &Op) {
             f,
             ref pdfs,
         } => {
-            learn_checked(w.state(who), technique, f, &first(pdfs));
+            learn_checked(&mut w.state(who).mis, technique, f, &first(pdfs));
         }
         Op::RecordBatch { technique, f, ref pdfs } => {
-            record_batch_checked(&mut w.main, &mut w.batch, technique, f, &first(pdfs));
+            record_batch_checked(&mut w.main.mis, &mut w.batch, technique, f, &first(pdfs));
         }
         Op::BatchRecord { technique, f, ref pdfs } => {
             batch_record_checked(&mut w.batch, technique, f, &first(pdfs));
         }
         Op::PlanBatch { budget, min } => {
-            let batch = w.main.plan_batch(budget, min);
+            let batch = w.main.mis.plan_batch(budget, min);
             assert_eq!(
                 batch.planned(),
-                &laws::sample_budget_checked(w.main.mixture(), budget, min)
+                &laws::sample_budget_checked(w.main.mis.mixture(), budget, min)
             );
-            assert!((0..N).all(|i| batch.recorded(i) == 0));
-            w.batch = batch;
+            w.batch = CheckedBatch::new(batch);
         }
-        Op::Update(who) => update_checked(w.state(who)),
+        Op::Update(who) => update_checked(&mut w.state(who).mis),
         Op::Freeze(who) => {
-            let s = w.state(who);
+            let s = &mut w.state(who).mis;
             let before = *s;
             s.freeze();
             assert!(s.is_frozen());
@@ -476,7 +611,7 @@ fn apply<const N: usize>(w: &mut World<N>, op: &Op) {
             update_checked(s);
         }
         Op::Unfreeze(who) => {
-            let s = w.state(who);
+            let s = &mut w.state(who).mis;
             let before = *s;
             s.unfreeze();
             assert!(!s.is_frozen());
@@ -487,22 +622,22 @@ fn apply<const N: usize>(w: &mut World<N>, op: &Op) {
             Snapshot::of(&before).assert_unchanged(&back, "unfreeze changed more than the flag");
         }
         Op::Select(u) => {
-            let i = laws::select_checked(w.main.mixture(), u);
-            assert_eq!(w.main.select(u), i);
+            let i = laws::select_checked(w.main.mis.mixture(), u);
+            assert_eq!(w.main.mis.select(u), i);
         }
         Op::SelectRng(bits) => {
-            let i = laws::select_rng_checked(w.main.mixture(), &[bits]);
+            let i = laws::select_rng_checked(w.main.mis.mixture(), &[bits]);
             let mut rng = crate::rng::FedRng::new(vec![bits]);
-            assert_eq!(w.main.select_rng(&mut rng), i);
+            assert_eq!(w.main.mis.select_rng(&mut rng), i);
             assert_eq!(rng.draws, 1);
         }
         Op::SampleBudget { budget, min } => {
-            let counts = laws::sample_budget_checked(w.main.mixture(), budget, min);
-            assert_eq!(w.main.sample_budget(budget, min), counts);
+            let counts = laws::sample_budget_checked(w.main.mis.mixture(), budget, min);
+            assert_eq!(w.main.mis.sample_budget(budget, min), counts);
         }
         Op::CostBudget(budget) => {
-            let r = laws::cost_budget_checked(w.main.mixture(), w.main.config().get_costs(), budget);
-            assert_eq!(w.main.cost_budget(budget), r);
+            let r = laws::cost_budget_checked(w.main.mis.mixture(), w.main.mis.config().get_costs(), budget);
+            assert_eq!(w.main.mis.cost_budget(budget), r);
         }
         Op::Merge(kind) => match kind {
             MergeKind::MainFromOther => merge_checked(&mut w.main, &w.other.clone()),
@@ -512,7 +647,7 @@ fn apply<const N: usize>(w: &mut World<N>, op: &Op) {
                 merge_checked(&mut w.main, &copy);
             }
         },
-        Op::Sequence(steps) => laws::sequence_checked(w.main.mixture(), steps),
+        Op::Sequence(steps) => laws::sequence_checked(w.main.mis.mixture(), steps),
         Op::Simulate {
             who,
             seed,
@@ -525,104 +660,185 @@ fn apply<const N: usize>(w: &mut World<N>, op: &Op) {
                 Who::Main => w.main_config,
                 Who::Other => w.other_config,
             };
-            *w.state(who) = build::<N>(&c);
+            *w.state(who) = build::<N, F>(&c);
         }
     }
 }
 
 /// `record`: a sample that fails the documented checks gets exactly their
 /// error; one that passes is recorded (counts +1, the contribution returned is
-/// `one_sample_balance` of the α it was drawn with, α and configuration kept)
-/// or refused with `ZeroMixtureDensity` (exactly when `q_α = 0`) or `Overflow`.
+/// `one_sample_balance` of the α it was drawn with, α and configuration kept,
+/// the one-sample estimate the stream with the contribution pushed) or
+/// refused for a documented reason only: `ZeroMixtureDensity` when every
+/// `α_k p_k` is zero (not merely their rounded sum), `Overflow` when the
+/// technique's accumulator, the contribution (beyond `MAX_ABS`) or the
+/// one-sample stream would overflow, under every rule alike.
 /// Any error leaves the state bit for bit as it was.
-pub fn record_checked<const N: usize>(s: &mut SampleAllocator<N>, technique: usize, f: f64, pdfs: &[f64; N]) {
-    let snap = Snapshot::of(s);
-    let before = snap.state();
-    let model = check::sample_error(technique, f, pdfs);
-    let result = s.record(technique, f, pdfs);
-    let mut twin = *before;
+pub fn record_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, technique: usize, f: F, pdfs: &[F; N]) {
+    let snap = Snapshot::of(&s.mis);
+    let before = *snap.state();
+    let result = s.mis.record(technique, f, pdfs);
+    let mut twin = before;
     let learned = twin.learn(technique, f, pdfs);
-    let q = before.mixture().density(pdfs);
-    match (model, result) {
-        (Some(e), r) => {
-            assert_eq!(r, Err(e), "record({technique}, {f:e}, {pdfs:?})");
-            assert_eq!(learned, Err(e), "learn({technique}, {f:e}, {pdfs:?})");
-            snap.assert_unchanged(s, "record error");
-        }
-        (None, Ok(c)) => {
-            assert!(q > 0.0, "record succeeded with q_α = {q:e}");
-            assert!(c.is_finite() && c.abs() <= misalloc::MAX_ABS, "contribution {c:e}");
-            assert_eq!(c.to_bits(), (f / q).to_bits(), "contribution is not f / q_α");
+    let what = || {
+        format!(
+            "record({technique}, {f:e}, {pdfs:?}) at α {:?} ({:?})",
+            before.alpha(),
+            before.config().get_rule()
+        )
+    };
+    if let Some(e) = check::sample_error(technique, f, pdfs) {
+        assert_eq!(result, Err(e), "{}", what());
+        assert_eq!(learned, Err(e), "learn({technique}, {f:e}, {pdfs:?})");
+        snap.assert_unchanged(&s.mis, "record error");
+        return;
+    }
+    let learning_overflows = check::learning_overflows(&before, technique, f, pdfs);
+    let contribution = Contribution::of(before.mixture(), f, pdfs);
+    match result {
+        Ok(c) => {
+            assert!(
+                !learning_overflows,
+                "{}: recorded though its accumulator overflows",
+                what()
+            );
+            assert!(
+                contribution.allows_value(c),
+                "{}: contribution {c:e}, expected {contribution:?}",
+                what()
+            );
             let osb = one_sample_balance(before.mixture(), technique, f, pdfs);
-            assert_eq!(osb.map(f64::to_bits), Ok(c.to_bits()), "one_sample_balance differs");
+            assert_eq!(osb.map(F::to_bits64), Ok(c.to_bits64()), "one_sample_balance differs");
             assert_eq!(learned, Ok(()), "record succeeded but learn failed");
             for i in 0..N {
                 assert!(
-                    s.technique(i) == twin.technique(i),
+                    s.mis.technique(i) == twin.technique(i),
                     "record and learn learned differently"
                 );
             }
             let mut want = before.samples();
             want[technique] += 1;
-            assert_eq!(s.samples(), want);
-            let n_before = before.estimate().map_or(0, |e| e.samples);
-            assert_eq!(s.estimate().map(|e| e.samples), Some(n_before + 1));
-            snap.assert_alpha_config_unchanged(s, "record");
+            assert_eq!(s.mis.samples(), want);
+            s.one_sample = s.one_sample.pushed(c).unwrap_or_else(|e| {
+                panic!(
+                    "{}: recorded {c:e}, which its one-sample stream refuses ({e:?})",
+                    what()
+                )
+            });
+            snap.assert_alpha_config_unchanged(&s.mis, "record");
         }
-        (None, Err(e)) => {
-            match e {
-                Error::ZeroMixtureDensity => assert_eq!(q, 0.0, "ZeroMixtureDensity with q_α = {q:e}"),
-                Error::Overflow => {}
-                e => panic!("record({technique}, {f:e}, {pdfs:?}) of a valid sample: {e:?}"),
-            }
-            snap.assert_unchanged(s, "record error");
+        Err(Error::ZeroMixtureDensity) => {
+            assert!(
+                matches!(contribution, Contribution::Zero),
+                "{}: ZeroMixtureDensity though Σ α_k p_k > 0 ({contribution:?})",
+                what()
+            );
+            snap.assert_unchanged(&s.mis, "record error");
         }
+        Err(Error::Overflow) => {
+            let stream_full = contribution
+                .candidates()
+                .iter()
+                .any(|&c| s.one_sample.pushed(c).is_err());
+            assert!(
+                learning_overflows || contribution.allows_overflow() || stream_full,
+                "{}: Overflow, but neither the accumulator, the contribution ({contribution:?}) nor the one-sample stream ({:?}) overflows",
+                what(),
+                s.one_sample
+            );
+            snap.assert_unchanged(&s.mis, "record error");
+        }
+        Err(e) => panic!("{}: {e:?} for a valid sample", what()),
     }
 }
 
-/// `learn`: as `record` without the one-sample estimate (no `ZeroMixtureDensity`).
-pub fn learn_checked<const N: usize>(s: &mut SampleAllocator<N>, technique: usize, f: f64, pdfs: &[f64; N]) {
+/// `learn`: as `record` without the one-sample estimate (no
+/// `ZeroMixtureDensity`): `Overflow` only when the technique's accumulator
+/// overflows, or, under `Rule::Optimal`, whose gradient window takes the
+/// contribution `f / q_α`, when that is beyond `MAX_ABS` (the error `record`
+/// gives it).
+pub fn learn_checked<const N: usize, F: FuzzFloat>(
+    s: &mut SampleAllocator<N, F>,
+    technique: usize,
+    f: F,
+    pdfs: &[F; N],
+) {
     let snap = Snapshot::of(s);
     let model = check::sample_error(technique, f, pdfs);
     let result = s.learn(technique, f, pdfs);
+    let what = || {
+        format!(
+            "learn({technique}, {f:e}, {pdfs:?}) at α {:?} ({:?})",
+            snap.state().alpha(),
+            snap.state().config().get_rule()
+        )
+    };
     match (model, result) {
         (Some(e), r) => {
-            assert_eq!(r, Err(e), "learn({technique}, {f:e}, {pdfs:?})");
+            assert_eq!(r, Err(e), "{}", what());
             snap.assert_unchanged(s, "learn error");
         }
         (None, Ok(())) => {
             let mut want = snap.state().samples();
             want[technique] += 1;
             assert_eq!(s.samples(), want);
-            let est = |s: &SampleAllocator<N>| {
+            let est = |s: &SampleAllocator<N, F>| {
                 s.estimate()
-                    .map(|e| [e.value.to_bits(), e.standard_error.to_bits(), e.samples])
+                    .map(|e| [e.value.to_bits64(), e.standard_error.to_bits64(), e.samples])
             };
             assert_eq!(est(s), est(snap.state()), "learn changed the one-sample estimate");
             snap.assert_alpha_config_unchanged(s, "learn");
         }
         (None, Err(e)) => {
-            assert_eq!(e, Error::Overflow, "learn of a valid sample");
+            assert_eq!(e, Error::Overflow, "{}", what());
+            assert!(
+                refusal_documented(snap.state(), technique, f, pdfs),
+                "{}: Overflow, but the accumulator does not overflow",
+                what()
+            );
             snap.assert_unchanged(s, "learn error");
         }
     }
 }
 
-/// `record_batch`: both the state and the batch learn the sample, or neither
-/// changes (check errors, `BatchFull` when the quota is full, `Overflow`).
-pub fn record_batch_checked<const N: usize>(
-    s: &mut SampleAllocator<N>,
-    batch: &mut Batch<N>,
+/// Whether `learn` (and the learning half of `record_batch`) may refuse a
+/// checked sample with `Overflow`: its accumulator overflows, or the rule is
+/// `Optimal` and the contribution `f/q_α` is beyond `MAX_ABS`.
+fn refusal_documented<const N: usize, F: FuzzFloat>(
+    s: &SampleAllocator<N, F>,
     technique: usize,
-    f: f64,
-    pdfs: &[f64; N],
+    f: F,
+    pdfs: &[F; N],
+) -> bool {
+    check::learning_overflows(s, technique, f, pdfs)
+        || (s.config().get_rule() == Rule::Optimal && Contribution::of(s.mixture(), f, pdfs).allows_overflow())
+}
+
+/// `record_batch`: both the state and the batch learn the sample, or neither
+/// changes (check errors, `BatchFull` when the quota is full, `Overflow` when
+/// learning it overflows or the batch alone refuses it so).
+pub fn record_batch_checked<const N: usize, F: FuzzFloat>(
+    s: &mut SampleAllocator<N, F>,
+    tracked: &mut CheckedBatch<N, F>,
+    technique: usize,
+    f: F,
+    pdfs: &[F; N],
 ) {
     let snap = Snapshot::of(s);
-    let batch_before = *batch;
-    let batch_bits = check::batch_bits(batch);
+    let batch_before = tracked.batch;
+    let batch_bits = check::batch_bits(&tracked.batch);
     let model = check::sample_error(technique, f, pdfs);
-    let result = s.record_batch(batch, technique, f, pdfs);
-    let unchanged = |s: &SampleAllocator<N>, batch: &Batch<N>| {
+    let result = s.record_batch(&mut tracked.batch, technique, f, pdfs);
+    let what = || {
+        let before = snap.state();
+        format!(
+            "record_batch({technique}, {f:e}, {pdfs:?}) at α {:?} ({:?}), plan {:?}",
+            before.alpha(),
+            before.config().get_rule(),
+            batch_before.planned()
+        )
+    };
+    let unchanged = |s: &SampleAllocator<N, F>, batch: &Batch<N, F>| {
         snap.assert_unchanged(s, "record_batch error");
         assert!(*batch == batch_before, "record_batch error changed the batch");
         assert_eq!(
@@ -633,17 +849,19 @@ pub fn record_batch_checked<const N: usize>(
     };
     match (model, result) {
         (Some(e), r) => {
-            assert_eq!(r, Err(e), "record_batch({technique}, {f:e}, {pdfs:?})");
-            unchanged(s, batch);
+            assert_eq!(r, Err(e), "{}", what());
+            unchanged(s, &tracked.batch);
         }
         (None, Ok(())) => {
             let mut want = snap.state().samples();
             want[technique] += 1;
             assert_eq!(s.samples(), want);
+            let batch = &tracked.batch;
             assert_eq!(batch.recorded(technique), batch_before.recorded(technique) + 1);
             assert!(batch.recorded(technique) <= u64::from(batch.planned()[technique]));
             assert_eq!(batch.planned(), batch_before.planned());
             snap.assert_alpha_config_unchanged(s, "record_batch");
+            tracked.accepted(technique, f, pdfs);
         }
         (None, Err(e)) => {
             match e {
@@ -651,20 +869,34 @@ pub fn record_batch_checked<const N: usize>(
                     assert_eq!(t, technique);
                     assert!(batch_before.recorded(technique) >= u64::from(batch_before.planned()[technique]));
                 }
-                Error::Overflow => {}
-                e => panic!("record_batch of a valid sample: {e:?}"),
+                Error::Overflow => {
+                    let mut alone = batch_before;
+                    let batch_refuses = alone.record(technique, f, pdfs) == Err(Error::Overflow);
+                    assert!(
+                        batch_refuses || refusal_documented(snap.state(), technique, f, pdfs),
+                        "{}: Overflow, but neither the accumulator nor the batch overflows",
+                        what()
+                    );
+                }
+                e => panic!("{}: {e:?} for a valid sample", what()),
             }
-            unchanged(s, batch);
+            unchanged(s, &tracked.batch);
         }
     }
 }
 
 /// `Batch::record`: as `record_batch` for the batch alone.
-pub fn batch_record_checked<const N: usize>(batch: &mut Batch<N>, technique: usize, f: f64, pdfs: &[f64; N]) {
-    let before = *batch;
-    let bits = check::batch_bits(batch);
+pub fn batch_record_checked<const N: usize, F: FuzzFloat>(
+    tracked: &mut CheckedBatch<N, F>,
+    technique: usize,
+    f: F,
+    pdfs: &[F; N],
+) {
+    let before = tracked.batch;
+    let bits = check::batch_bits(&before);
     let model = check::sample_error(technique, f, pdfs);
-    let result = batch.record(technique, f, pdfs);
+    let result = tracked.batch.record(technique, f, pdfs);
+    let batch = &tracked.batch;
     match (model, result) {
         (Some(e), r) => assert_eq!(r, Err(e), "Batch::record({technique}, {f:e}, {pdfs:?})"),
         (None, Ok(())) => {
@@ -673,6 +905,7 @@ pub fn batch_record_checked<const N: usize>(batch: &mut Batch<N>, technique: usi
             for i in (0..N).filter(|&i| i != technique) {
                 assert_eq!(batch.recorded(i), before.recorded(i));
             }
+            tracked.accepted(technique, f, pdfs);
             return;
         }
         (None, Err(Error::BatchFull { technique: t })) => {
@@ -693,10 +926,19 @@ pub fn batch_record_checked<const N: usize>(batch: &mut Batch<N>, technique: usi
 /// The estimators of a batch: `balance` exactly when complete (and not empty),
 /// `equal_weights` exactly when every technique has a sample; estimates finite
 /// with a standard error that is never NaN, infinite only if some technique
-/// has a single sample.
-pub fn batch_checked<const N: usize>(batch: &Batch<N>) {
+/// has a single sample, and values the sums of the per-technique means of
+/// the terms recorded (checked against the reference within rounding).
+pub fn batch_checked<const N: usize, F: FuzzFloat>(tracked: &CheckedBatch<N, F>) {
+    let batch = &tracked.batch;
     assert_eq!(batch.recorded(N), 0);
     let recorded: [u64; N] = core::array::from_fn(|i| batch.recorded(i));
+    for (i, &r) in recorded.iter().enumerate() {
+        assert_eq!(
+            r, tracked.balance[i].n,
+            "technique {i}: recorded {r}, the harness saw {}",
+            tracked.balance[i].n
+        );
+    }
     let complete = recorded.iter().zip(batch.planned()).all(|(&r, &p)| r == u64::from(p));
     assert_eq!(batch.is_complete(), complete);
     let total: u64 = recorded.iter().sum();
@@ -712,6 +954,7 @@ pub fn batch_checked<const N: usize>(batch: &Batch<N>) {
                 "balance se {:e} for {recorded:?}",
                 e.standard_error
             );
+            CheckedBatch::<N, F>::assert_value(&tracked.balance, e.value, "balance");
         }
         Err(Error::BatchIncomplete) => assert!(!complete),
         Err(Error::InvalidEstimate) => assert!(complete && total == 0),
@@ -728,6 +971,7 @@ pub fn batch_checked<const N: usize>(batch: &Batch<N>) {
                 "equal-weight se {:e}",
                 e.standard_error
             );
+            CheckedBatch::<N, F>::assert_value(&tracked.equal_weights, e.value, "equal-weight");
         }
         Err(Error::MissingTechnique { technique }) => {
             assert_eq!(Some(technique), recorded.iter().position(|&r| r == 0));
@@ -741,7 +985,7 @@ pub fn batch_checked<const N: usize>(batch: &Batch<N>) {
 /// `allocate(rule, moments, costs, floor)` (`Updated`) or, when that is
 /// `NoInformation`, is kept (`NoInformation`); `allocate` can fail in no other
 /// way on accumulated moments. Only α ever changes.
-pub fn update_checked<const N: usize>(s: &mut SampleAllocator<N>) {
+pub fn update_checked<const N: usize, F: FuzzFloat>(s: &mut SampleAllocator<N, F>) {
     let snap = Snapshot::of(s);
     let before = *s;
     let result = s.update();
@@ -766,7 +1010,7 @@ pub fn update_checked<const N: usize>(s: &mut SampleAllocator<N>) {
         snap.assert_unchanged(s, "warming-up update");
         return;
     }
-    let moments: [TechniqueMoments; N] = core::array::from_fn(|i| before.moments(i).expect("warm"));
+    let moments: [TechniqueMoments<F>; N] = core::array::from_fn(|i| before.moments(i).expect("warm"));
     for m in &moments {
         check::moments_valid(m);
     }
@@ -793,8 +1037,8 @@ pub fn update_checked<const N: usize>(s: &mut SampleAllocator<N>) {
     match expected {
         Ok(m) => {
             assert_eq!(result, Update::Updated);
-            let got: Vec<u64> = s.alpha().iter().map(|a| a.to_bits()).collect();
-            let want: Vec<u64> = m.as_array().iter().map(|a| a.to_bits()).collect();
+            let got: Vec<u64> = s.alpha().iter().map(|a| a.to_bits64()).collect();
+            let want: Vec<u64> = m.as_array().iter().map(|a| a.to_bits64()).collect();
             assert_eq!(got, want, "update α is not allocate(...)");
             assert_only_alpha_changed(s, &before);
         }
@@ -812,10 +1056,10 @@ pub fn update_checked<const N: usize>(s: &mut SampleAllocator<N>) {
 }
 
 /// Everything but α is as in `before`, bit for bit.
-fn assert_only_alpha_changed<const N: usize>(s: &SampleAllocator<N>, before: &SampleAllocator<N>) {
+fn assert_only_alpha_changed<const N: usize, F: FuzzFloat>(s: &SampleAllocator<N, F>, before: &SampleAllocator<N, F>) {
     for i in 0..N {
         assert!(s.technique(i) == before.technique(i), "update changed accumulator {i}");
-        let bits = |s: &SampleAllocator<N>| {
+        let bits = |s: &SampleAllocator<N, F>| {
             let t = s.technique(i).expect("in range");
             (
                 check::running_bits(&t.balance_stream()),
@@ -824,9 +1068,9 @@ fn assert_only_alpha_changed<const N: usize>(s: &SampleAllocator<N>, before: &Sa
         };
         assert_eq!(bits(s), bits(before), "update changed accumulator {i} (bits)");
     }
-    let est = |s: &SampleAllocator<N>| {
+    let est = |s: &SampleAllocator<N, F>| {
         s.estimate()
-            .map(|e| [e.value.to_bits(), e.standard_error.to_bits(), e.samples])
+            .map(|e| [e.value.to_bits64(), e.standard_error.to_bits64(), e.samples])
     };
     assert_eq!(est(s), est(before), "update changed the estimate");
     assert_eq!(s.is_frozen(), before.is_frozen());
@@ -834,26 +1078,54 @@ fn assert_only_alpha_changed<const N: usize>(s: &SampleAllocator<N>, before: &Sa
 }
 
 /// `merge`: counts add up, α, configuration and frozen flag stay, the other
-/// state is untouched; `Overflow` (the only error) changes nothing.
-pub fn merge_checked<const N: usize>(s: &mut SampleAllocator<N>, other: &SampleAllocator<N>) {
-    let snap = Snapshot::of(s);
-    let other_snap = Snapshot::of(other);
-    let result = s.merge(other);
-    other_snap.assert_unchanged(other, "merge changed its argument");
+/// state is untouched; `Overflow` (the only error) exactly when combining
+/// some technique's accumulators or the one-sample streams overflows (for
+/// `f32`: in particular when a count would pass `u32::MAX`), and it changes
+/// nothing.
+pub fn merge_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, other: &Tracked<N, F>) {
+    let snap = Snapshot::of(&s.mis);
+    let other_snap = Snapshot::of(&other.mis);
+    let result = s.mis.merge(&other.mis);
+    other_snap.assert_unchanged(&other.mis, "merge changed its argument");
+    let before = snap.state();
+    let techniques_overflow = (0..N).any(|i| {
+        let (a, b) = (
+            before.technique(i).expect("in range"),
+            other.mis.technique(i).expect("in range"),
+        );
+        a.merged(b).is_err()
+    });
+    let streams = s.one_sample.merged(&other.one_sample);
+    let counts_overflow = (0..N).any(|i| {
+        before.samples()[i]
+            .checked_add(other.mis.samples()[i])
+            .is_none_or(|n| n > F::MAX_COUNT)
+    }) || s
+        .one_sample
+        .count()
+        .checked_add(other.one_sample.count())
+        .is_none_or(|n| n > F::MAX_COUNT);
     match result {
         Ok(()) => {
-            let want: [u64; N] = core::array::from_fn(|i| snap.state().samples()[i] + other.samples()[i]);
-            assert_eq!(s.samples(), want);
-            let n = |s: &SampleAllocator<N>| s.estimate().map_or(0, |e| e.samples);
-            assert_eq!(n(s), n(snap.state()) + n(other));
-            snap.assert_alpha_config_unchanged(s, "merge");
-            if other.samples() == [0; N] && other.estimate().is_none() {
-                snap.assert_unchanged(s, "merging an empty state");
+            assert!(
+                !techniques_overflow && !counts_overflow,
+                "merge succeeded though an accumulator overflows"
+            );
+            let want: [u64; N] = core::array::from_fn(|i| before.samples()[i] + other.mis.samples()[i]);
+            assert_eq!(s.mis.samples(), want);
+            s.one_sample = streams.expect("merge succeeded, so the one-sample streams combine");
+            snap.assert_alpha_config_unchanged(&s.mis, "merge");
+            if other.mis.samples() == [0; N] && other.mis.estimate().is_none() {
+                snap.assert_unchanged(&s.mis, "merging an empty state");
             }
         }
         Err(e) => {
             assert_eq!(e, Error::Overflow, "merge");
-            snap.assert_unchanged(s, "merge error");
+            assert!(
+                techniques_overflow || streams.is_err(),
+                "merge refused with Overflow, but every accumulator combines"
+            );
+            snap.assert_unchanged(&s.mis, "merge error");
         }
     }
 }
@@ -861,28 +1133,39 @@ pub fn merge_checked<const N: usize>(s: &mut SampleAllocator<N>, other: &SampleA
 /// A sampling loop on `[0, 1]` with `p_k(x) = (k + 1) x^k` (drawn by inverse
 /// CDF), a small family of integrands times `scale`, `select_rng` for the
 /// technique and an update every 16 samples, all checked.
-pub fn simulate<const N: usize>(s: &mut SampleAllocator<N>, seed: u64, count: u8, integrand: u8, scale: f64) {
+pub fn simulate<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, seed: u64, count: u8, integrand: u8, scale: F) {
     let mut rng = SplitMix(seed);
     for step in 0..count {
         let bits = rng.next_u64();
-        let i = laws::select_rng_checked(s.mixture(), &[bits]);
-        let u = unit_interval(rng.next_u64());
-        let x = u.powf(1.0 / (i as f64 + 1.0));
-        let pdfs: [f64; N] = core::array::from_fn(|k| (k as f64 + 1.0) * x.powi(k as i32));
+        let i = laws::select_rng_checked(s.mis.mixture(), &[bits]);
+        let u = F::unit_interval(rng.next_u64());
+        let x = u.powf(F::ONE / (F::from_usize(i) + F::ONE));
+        let pdfs: [F; N] = core::array::from_fn(|k| (F::from_usize(k) + F::ONE) * x.powi(k as i32));
         let f = scale
             * match integrand % 8 {
-                0 => 0.0,
-                1 => 1.0,
+                0 => F::ZERO,
+                1 => F::ONE,
                 2 => x * x,
-                3 => 1.0 / x.sqrt(),
+                3 => F::ONE / x.sqrt(),
                 4 => x.powi(N as i32 + 2),
-                5 => 0.3 - x,
-                6 => f64::from(u8::from(x > 0.9)),
-                _ => 1e-300 * x,
+                5 => lit::<F>(0.3) - x,
+                6 => F::from_u32(u32::from(x > lit(0.9))),
+                // 1e-300 in f64; in f32 a value as far down its range (below
+                // MIN_POSITIVE, so f·x is subnormal for small x).
+                _ => tiny::<F>() * x,
             };
         record_checked(s, i, f, &pdfs);
         if step % 16 == 15 {
-            update_checked(s);
+            update_checked(&mut s.mis);
         }
+    }
+}
+
+/// The "tiny" integrand scale of [`simulate`]: `1e-300` in `f64`, `1e-38` in `f32`.
+fn tiny<F: FuzzFloat>() -> F {
+    if F::MIN_POSITIVE.to_f64() < 1e-300 {
+        lit(1e-300)
+    } else {
+        lit(1e-38)
     }
 }

@@ -7,38 +7,44 @@
 //! and huge values), then a byte `k` (moments are also tried scaled by `2^(k−128)`
 //! as `f` would scale them), a byte `j` (costs scaled by `4^(j−128)`), and a
 //! byte for a pair of techniques to swap.
+//!
+//! Generic over the float type: `rules` runs it in `f64`, `rules_f32` in
+//! `f32` (where the scale exponents are halved, see
+//! [`FuzzFloat::scale_exponent`]).
 
 use crate::check;
+use crate::float::{lit, FuzzFloat};
 use crate::input::{self, first, Encoder};
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{allocate, optimal_step, Error, Mixture, Rule, TechniqueMoments};
 
 /// A whole `rules` input.
 #[derive(Clone, Debug, PartialEq)]
-pub struct RulesInput {
+pub struct RulesInput<F: FuzzFloat = f64> {
     /// The technique count.
     pub n: usize,
     /// The floor.
-    pub floor: f64,
+    pub floor: F,
     /// Costs (first N used).
-    pub costs: [f64; 8],
+    pub costs: [F; 8],
     /// Moments (first N used).
-    pub moments: [TechniqueMoments; 8],
-    /// `f` scaled by `2^(f_scale − 128)` for the scale-invariance check.
+    pub moments: [TechniqueMoments<F>; 8],
+    /// `f` scaled by `2^k`, `k = scale_exponent(f_scale)` (`f_scale − 128`
+    /// in `f64`), for the scale-invariance check.
     pub f_scale: u8,
-    /// Costs scaled by `4^(cost_scale − 128)` for the unit-invariance check.
+    /// Costs scaled by `4^scale_exponent(cost_scale)` for the unit-invariance check.
     pub cost_scale: u8,
     /// Techniques `swap % N` and `(swap / 8) % N` are swapped for the
     /// permutation check.
     pub swap: u8,
 }
 
-impl<'a> Arbitrary<'a> for RulesInput {
+impl<'a, F: FuzzFloat> Arbitrary<'a> for RulesInput<F> {
     fn arbitrary(u: &mut Unstructured<'a>) -> Result<Self> {
         let n = input::technique_count(u)?;
         let floor = input::frac(u, n)?;
         let costs = input::array8(u, n, input::pos)?;
-        let mut moments = [TechniqueMoments::default(); 8];
+        let mut moments = [TechniqueMoments::<F>::default(); 8];
         for m in moments.iter_mut().take(n) {
             *m = TechniqueMoments {
                 mu_eq: input::val(u)?,
@@ -61,7 +67,7 @@ impl<'a> Arbitrary<'a> for RulesInput {
     }
 }
 
-impl RulesInput {
+impl<F: FuzzFloat> RulesInput<F> {
     /// The bytes that decode to this input (for seeds).
     pub fn encode(&self) -> Vec<u8> {
         let mut e = Encoder::new();
@@ -84,18 +90,18 @@ impl RulesInput {
 }
 
 /// Runs a `rules` input.
-pub fn run(input: &RulesInput) {
+pub fn run<F: FuzzFloat>(input: &RulesInput<F>) {
     match input.n {
-        1 => run_n::<1>(input),
-        2 => run_n::<2>(input),
-        3 => run_n::<3>(input),
-        _ => run_n::<8>(input),
+        1 => run_n::<1, F>(input),
+        2 => run_n::<2, F>(input),
+        3 => run_n::<3, F>(input),
+        _ => run_n::<8, F>(input),
     }
 }
 
-fn run_n<const N: usize>(input: &RulesInput) {
-    let moments: [TechniqueMoments; N] = core::array::from_fn(|i| input.moments[i]);
-    let costs: [f64; N] = first(&input.costs);
+fn run_n<const N: usize, F: FuzzFloat>(input: &RulesInput<F>) {
+    let moments: [TechniqueMoments<F>; N] = core::array::from_fn(|i| input.moments[i]);
+    let costs: [F; N] = first(&input.costs);
     let floor = input.floor;
     optimal_step_checked(&moments, &costs, floor);
     for rule in Rule::ALL {
@@ -110,39 +116,40 @@ fn run_n<const N: usize>(input: &RulesInput) {
 
 /// The raw weight of a closed-form rule as documented (`1/0 = ∞`,
 /// `1/∞ = 0`), `None` for a moment the rule refuses (NaN or negative).
-pub fn documented_weight(rule: Rule, m: &TechniqueMoments, c: f64) -> Option<f64> {
-    let non_negative = |x: f64| (x >= 0.0).then_some(x);
-    let reciprocal = |x: f64| if x == 0.0 { f64::INFINITY } else { 1.0 / (c * x) };
+pub fn documented_weight<F: FuzzFloat>(rule: Rule, m: &TechniqueMoments<F>, c: F) -> Option<F> {
+    let non_negative = |x: F| (x >= F::ZERO).then_some(x);
+    let reciprocal = |x: F| if x == F::ZERO { F::INFINITY } else { F::ONE / (c * x) };
     Some(match rule {
-        Rule::Equal => 1.0,
+        Rule::Equal => F::ONE,
         Rule::InverseVariance => reciprocal(non_negative(m.variance)?),
         Rule::SigmaEq => non_negative(m.sigma_eq)? / c.sqrt(),
         Rule::MEq | Rule::MEqEfficient => non_negative(m.m_eq)? / c.sqrt(),
         Rule::InverseSecondMoment => reciprocal(non_negative(m.second_moment)?),
         // Not a function of moments; `allocate_checked` expects RequiresSamples.
-        Rule::Optimal => 1.0,
+        Rule::Optimal => F::ONE,
     })
 }
 
 /// Costs divided by the largest, as `allocate` documents (a ratio that
 /// underflows is kept at the smallest subnormal).
-pub fn relative_costs<const N: usize>(costs: &[f64; N]) -> [f64; N] {
-    let max = costs.iter().fold(0.0_f64, |m, &c| m.max(c));
-    costs.map(|c| (c / max).max(f64::from_bits(1)))
+pub fn relative_costs<const N: usize, F: FuzzFloat>(costs: &[F; N]) -> [F; N] {
+    let max = costs.iter().fold(F::ZERO, |m, &c| m.max(c));
+    costs.map(|c| (c / max).max(F::MIN_SUBNORMAL))
 }
 
 /// `w / Σ w` with infinite weights sharing all the mass (the documented
 /// normalisation), `None` if every weight is zero.
-pub fn documented_shares<const N: usize>(w: &[f64; N]) -> Option<[f64; N]> {
+pub fn documented_shares<const N: usize, F: FuzzFloat>(w: &[F; N]) -> Option<[F; N]> {
     let infinite = w.iter().filter(|x| x.is_infinite()).count();
     if infinite > 0 {
-        return Some(w.map(|x| if x.is_infinite() { 1.0 / infinite as f64 } else { 0.0 }));
+        let share = F::ONE / F::from_usize(infinite);
+        return Some(w.map(|x| if x.is_infinite() { share } else { F::ZERO }));
     }
-    let max = w.iter().fold(0.0_f64, |m, &x| m.max(x));
-    if max <= 0.0 {
+    let max = w.iter().fold(F::ZERO, |m, &x| m.max(x));
+    if max <= F::ZERO {
         return None;
     }
-    let total: f64 = w.iter().map(|x| x / max).sum();
+    let total = w.iter().fold(F::ZERO, |s, &x| s + x / max);
     Some(w.map(|x| x / max / total))
 }
 
@@ -151,24 +158,20 @@ pub fn documented_shares<const N: usize>(w: &[f64; N]) -> Option<[f64; N]> {
 /// when every weight is zero); an `Ok` α is on the simplex, at least the floor,
 /// the same bits when called again, and for the closed-form rules within a few
 /// ulps of `floor + (1 − N floor) · w / Σ w`.
-pub fn allocate_checked<const N: usize>(
+pub fn allocate_checked<const N: usize, F: FuzzFloat>(
     rule: Rule,
-    moments: &[TechniqueMoments; N],
-    costs: &[f64; N],
-    floor: f64,
-) -> core::result::Result<Mixture<N>, Error> {
+    moments: &[TechniqueMoments<F>; N],
+    costs: &[F; N],
+    floor: F,
+) -> core::result::Result<Mixture<N, F>, Error> {
     let result = allocate(rule, moments, costs, floor);
     let again = allocate(rule, moments, costs, floor);
-    assert_eq!(
-        result.map(|m| m.as_array().map(f64::to_bits)),
-        again.map(|m| m.as_array().map(f64::to_bits)),
-        "allocate is not deterministic"
-    );
+    assert_eq!(bits(result), bits(again), "allocate is not deterministic");
     let what = || format!("allocate({rule:?}, {moments:?}, {costs:?}, {floor:e})");
     // The documented errors, in order.
     let expected_error = if !check::floor_valid(N, floor) {
         Some(Error::InvalidFloor)
-    } else if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
+    } else if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > F::ZERO)) {
         Some(Error::InvalidCost { technique })
     } else if rule == Rule::Optimal {
         Some(Error::RequiresSamples)
@@ -185,7 +188,7 @@ pub fn allocate_checked<const N: usize>(
     }
     // Costs are divided by the largest first (only ratios matter).
     let relative = relative_costs(costs);
-    let weights: [f64; N] = core::array::from_fn(|i| documented_weight(rule, &moments[i], relative[i]).expect("valid"));
+    let weights: [F; N] = core::array::from_fn(|i| documented_weight(rule, &moments[i], relative[i]).expect("valid"));
     let shares = documented_shares(&weights);
     match (result, shares) {
         (Err(e), None) => assert_eq!(e, Error::NoInformation, "{}", what()),
@@ -193,7 +196,7 @@ pub fn allocate_checked<const N: usize>(
         (Ok(m), None) => panic!("{}: {:?} though every weight is zero", what(), m.as_array()),
         (Ok(m), Some(s)) => {
             check::mixture(&m, floor);
-            let spare = 1.0 - N as f64 * floor;
+            let spare = F::ONE - F::from_usize(N) * floor;
             // MEqEfficient with an infinite M_eq stops at its start, the M_eq/√c
             // shares; otherwise it iterates on M_eq / max M_eq, where a weight
             // M_eq/√c that overflowed at the start plays no role.
@@ -202,7 +205,7 @@ pub fn allocate_checked<const N: usize>(
                 for (i, (&a, &share)) in m.as_array().iter().zip(&s).enumerate() {
                     let want = floor + spare * share;
                     assert!(
-                        (a - want).abs() <= check::simplex_tolerance(N),
+                        (a.to_f64() - want.to_f64()).abs() <= check::simplex_tolerance::<F>(N),
                         "{}: α[{i}] = {a:e}, documented {want:e} (weights {weights:?})",
                         what()
                     );
@@ -216,14 +219,13 @@ pub fn allocate_checked<const N: usize>(
 /// "With equal costs the cost factors cancel and each rule is its cost-free
 /// form" (doc of [`Rule`]): all costs equal to the first one give exactly the
 /// α (or error) of unit costs, whatever that cost is.
-fn equal_costs<const N: usize>(rule: Rule, moments: &[TechniqueMoments; N], costs: &[f64; N], floor: f64) {
+fn equal_costs<const N: usize, F: FuzzFloat>(rule: Rule, moments: &[TechniqueMoments<F>; N], costs: &[F; N], floor: F) {
     let c = costs[0];
-    if !(c.is_finite() && c > 0.0) {
+    if !(c.is_finite() && c > F::ZERO) {
         return;
     }
-    let bits = |r: core::result::Result<Mixture<N>, Error>| r.map(|m| m.as_array().map(f64::to_bits));
     let equal = allocate_checked(rule, moments, &[c; N], floor);
-    let unit = allocate_checked(rule, moments, &[1.0; N], floor);
+    let unit = allocate_checked(rule, moments, &[F::ONE; N], floor);
     assert_eq!(
         bits(equal),
         bits(unit),
@@ -233,9 +235,24 @@ fn equal_costs<const N: usize>(rule: Rule, moments: &[TechniqueMoments; N], cost
     );
 }
 
-/// `2^k` as an exact float, for `|k| ≤ 1000`.
-fn pow2(k: i32) -> f64 {
-    f64::from_bits(((1023 + k) as u64) << 52)
+/// The bits of an `allocate` result.
+fn bits<const N: usize, F: FuzzFloat>(
+    r: core::result::Result<Mixture<N, F>, Error>,
+) -> core::result::Result<[u64; N], Error> {
+    r.map(|m| m.as_array().map(F::to_bits64))
+}
+
+/// `x · 2^k`, exact unless the result overflows or leaves the normal range
+/// (then rounded once, or ±∞; [`exact_pair`] tells the two apart).
+fn times_pow2<F: FuzzFloat>(x: F, k: i32) -> F {
+    if F::pow2_is_normal(k) {
+        x * F::pow2(k)
+    } else {
+        // Two normal factors (|k| ≤ 256 here); the intermediate lies between
+        // x and the result, so it is normal whenever both are.
+        let half = k / 2;
+        x * F::pow2(half) * F::pow2(k - half)
+    }
 }
 
 /// `a` and its scaled version `b` are both zero, both infinite or both normal:
@@ -245,14 +262,14 @@ fn pow2(k: i32) -> f64 {
 /// "Normal" here means finite and strictly above `MIN_POSITIVE` in magnitude:
 /// a result that rounds to exactly `MIN_POSITIVE` may have been rounded at
 /// subnormal precision.
-fn exact_pair(a: f64, b: f64) -> bool {
-    let normal = |x: f64| x.is_finite() && x.abs() > f64::MIN_POSITIVE;
-    (a == 0.0 && b == 0.0) || (a.is_infinite() && b.is_infinite()) || (normal(a) && normal(b))
+fn exact_pair<F: FuzzFloat>(a: F, b: F) -> bool {
+    let normal = |x: F| x.is_finite() && x.abs() > F::MIN_POSITIVE;
+    (a == F::ZERO && b == F::ZERO) || (a.is_infinite() && b.is_infinite()) || (normal(a) && normal(b))
 }
 
 /// The quantities the closed-form rules compute from one technique, to check
 /// that a scaling of the input scaled every one of them exactly.
-fn intermediates(rule: Rule, m: &TechniqueMoments, c: f64) -> [f64; 11] {
+fn intermediates<F: FuzzFloat>(rule: Rule, m: &TechniqueMoments<F>, c: F) -> [F; 11] {
     [
         m.mu_eq,
         m.sigma_eq,
@@ -264,14 +281,14 @@ fn intermediates(rule: Rule, m: &TechniqueMoments, c: f64) -> [f64; 11] {
         c.sqrt(),
         c * m.variance,
         c * m.second_moment,
-        documented_weight(rule, m, c).unwrap_or(f64::NAN),
+        documented_weight(rule, m, c).unwrap_or(F::NAN),
     ]
 }
 
-fn all_exact<const N: usize>(
+fn all_exact<const N: usize, F: FuzzFloat>(
     rule: Rule,
-    (m1, c1): (&[TechniqueMoments; N], &[f64; N]),
-    (m2, c2): (&[TechniqueMoments; N], &[f64; N]),
+    (m1, c1): (&[TechniqueMoments<F>; N], &[F; N]),
+    (m2, c2): (&[TechniqueMoments<F>; N], &[F; N]),
 ) -> bool {
     (0..N).all(|i| {
         c1[i].is_normal()
@@ -287,26 +304,25 @@ fn all_exact<const N: usize>(
 /// `4^k`; α is invariant, and when every input, every product `c·m²`, `c·v`
 /// (with `c` the cost relative to the largest) and every weight scaled
 /// exactly (see [`exact_pair`]) α is the same bits.
-fn scale_invariance<const N: usize>(
+fn scale_invariance<const N: usize, F: FuzzFloat>(
     rule: Rule,
-    moments: &[TechniqueMoments; N],
-    costs: &[f64; N],
-    floor: f64,
-    alpha: &Mixture<N>,
+    moments: &[TechniqueMoments<F>; N],
+    costs: &[F; N],
+    floor: F,
+    alpha: &Mixture<N, F>,
     f_scale: u8,
 ) {
-    let k = i32::from(f_scale) - 128;
+    let k = F::scale_exponent(f_scale);
     if k == 0 {
         return;
     }
-    let (s, s2) = (pow2(k), pow2(2 * k));
     let scaled = moments.map(|m| TechniqueMoments {
-        mu_eq: m.mu_eq * s,
-        sigma_eq: m.sigma_eq * s,
-        m_eq: m.m_eq * s,
-        mu: m.mu * s,
-        second_moment: m.second_moment * s2,
-        variance: m.variance * s2,
+        mu_eq: times_pow2(m.mu_eq, k),
+        sigma_eq: times_pow2(m.sigma_eq, k),
+        m_eq: times_pow2(m.m_eq, k),
+        mu: times_pow2(m.mu, k),
+        second_moment: times_pow2(m.second_moment, 2 * k),
+        variance: times_pow2(m.variance, 2 * k),
     });
     let result = allocate_checked(rule, &scaled, costs, floor);
     let relative = relative_costs(costs);
@@ -318,8 +334,8 @@ fn scale_invariance<const N: usize>(
         return;
     }
     assert_eq!(
-        result.map(|m| m.as_array().map(f64::to_bits)),
-        Ok(alpha.as_array().map(f64::to_bits)),
+        bits(result),
+        Ok(alpha.as_array().map(F::to_bits64)),
         "{rule:?}: scaling f by 2^{k} changed α from {:?} to {:?}",
         alpha.as_array(),
         result.map(|m| *m.as_array())
@@ -329,27 +345,27 @@ fn scale_invariance<const N: usize>(
 /// Costs are in any unit: scaling every cost by `4^j` leaves α unchanged, bit
 /// for bit whenever every scaled cost is exact (both normal): `allocate`
 /// divides the costs by the largest first, so it sees the same ratios.
-fn unit_invariance<const N: usize>(
+fn unit_invariance<const N: usize, F: FuzzFloat>(
     rule: Rule,
-    moments: &[TechniqueMoments; N],
-    costs: &[f64; N],
-    floor: f64,
-    alpha: &Mixture<N>,
+    moments: &[TechniqueMoments<F>; N],
+    costs: &[F; N],
+    floor: F,
+    alpha: &Mixture<N, F>,
     cost_scale: u8,
 ) {
-    let j = i32::from(cost_scale) - 128;
+    let j = F::scale_exponent(cost_scale);
     if j == 0 {
         return;
     }
-    let scaled = costs.map(|c| c * pow2(2 * j));
+    let scaled = costs.map(|c| times_pow2(c, 2 * j));
     let result = allocate_checked(rule, moments, &scaled, floor);
-    let normal = |x: f64| x.is_finite() && x.abs() > f64::MIN_POSITIVE;
+    let normal = |x: F| x.is_finite() && x.abs() > F::MIN_POSITIVE;
     if !costs.iter().zip(&scaled).all(|(&a, &b)| normal(a) && normal(b)) {
         return;
     }
     assert_eq!(
-        result.map(|m| m.as_array().map(f64::to_bits)),
-        Ok(alpha.as_array().map(f64::to_bits)),
+        bits(result),
+        Ok(alpha.as_array().map(F::to_bits64)),
         "{rule:?}: scaling costs by 4^{j} changed α from {:?} to {:?}",
         alpha.as_array(),
         result.map(|m| *m.as_array())
@@ -359,12 +375,12 @@ fn unit_invariance<const N: usize>(
 /// Swapping two techniques swaps their α (within a few ulps: sums are taken in
 /// a different order). Not for MEqEfficient, whose capped iteration may stop
 /// at a different iterate.
-fn permutation<const N: usize>(
+fn permutation<const N: usize, F: FuzzFloat>(
     rule: Rule,
-    moments: &[TechniqueMoments; N],
-    costs: &[f64; N],
-    floor: f64,
-    alpha: &Mixture<N>,
+    moments: &[TechniqueMoments<F>; N],
+    costs: &[F; N],
+    floor: F,
+    alpha: &Mixture<N, F>,
     swap: u8,
 ) {
     let (i, j) = (usize::from(swap) % N, usize::from(swap / 8) % N);
@@ -379,7 +395,7 @@ fn permutation<const N: usize>(
     back.swap(i, j);
     let diff = check::max_abs_diff(&back, alpha.as_array());
     assert!(
-        diff <= check::simplex_tolerance(N),
+        diff <= check::simplex_tolerance::<F>(N),
         "{rule:?}: swapping {i} and {j} changed α by {diff:e}: {:?} vs {:?}",
         alpha.as_array(),
         back
@@ -389,38 +405,64 @@ fn permutation<const N: usize>(
 /// `optimal_step` on arbitrary gradients (the moments' second moments), `μ`
 /// and costs, from equal weights and from the shares of the M_eq weights:
 /// deterministic, and either a valid mixture or one of its documented errors
-/// in their order (floor, costs, gradient, `μ`, else `NoInformation`).
-pub fn optimal_step_checked<const N: usize>(moments: &[TechniqueMoments; N], costs: &[f64; N], floor: f64) {
-    let gradient: [f64; N] = core::array::from_fn(|i| moments[i].second_moment);
-    let mu = moments.first().map_or(0.0, |m| m.mu);
-    let shares = Mixture::from_weights(core::array::from_fn(|i| moments[i].m_eq)).unwrap_or(Mixture::equal());
-    for start in [Mixture::<N>::equal(), shares] {
+/// in their order (floor, costs, gradient, `μ`), or `NoInformation`, which
+/// the documentation gives "when every gradient term is zero". It may also
+/// come from the step itself when every weight above the floor,
+/// `ŵ_i = (α_i − floor) / (1 − N floor)` (1 when the spare mass is 0), is so
+/// small that `ŵ_i / 16` (the smallest factor, the clipped ratio `1/4`
+/// squared) is zero; otherwise the step has a positive weight to normalise.
+/// `NoInformation` for any other input, such as a finite gradient with a
+/// `μ²` that overflows, is a failure.
+pub fn optimal_step_checked<const N: usize, F: FuzzFloat>(
+    moments: &[TechniqueMoments<F>; N],
+    costs: &[F; N],
+    floor: F,
+) {
+    let gradient: [F; N] = core::array::from_fn(|i| moments[i].second_moment);
+    let mu = moments.first().map_or(F::ZERO, |m| m.mu);
+    let shares = Mixture::from_weights(core::array::from_fn(|i| moments[i].m_eq)).unwrap_or(Mixture::uniform());
+    for start in [Mixture::<N, F>::uniform(), shares] {
         let result = optimal_step(&start, &gradient, mu, costs, floor);
         let again = optimal_step(&start, &gradient, mu, costs, floor);
-        assert_eq!(
-            result.map(|m| m.as_array().map(f64::to_bits)),
-            again.map(|m| m.as_array().map(f64::to_bits)),
-            "optimal_step is not deterministic"
-        );
+        assert_eq!(bits(result), bits(again), "optimal_step is not deterministic");
         let expected = if !check::floor_valid(N, floor) {
             Some(Error::InvalidFloor)
-        } else if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
+        } else if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > F::ZERO)) {
             Some(Error::InvalidCost { technique })
-        } else if let Some(technique) = gradient.iter().position(|g| !(g.is_finite() && *g >= 0.0)) {
+        } else if let Some(technique) = gradient.iter().position(|g| !(g.is_finite() && *g >= F::ZERO)) {
             Some(Error::InvalidMoments { technique })
         } else if !mu.is_finite() {
             Some(Error::InvalidMoments { technique: 0 })
         } else {
             None
         };
+        let what = || {
+            format!(
+                "optimal_step({:?}, {gradient:?}, {mu:e}, {costs:?}, {floor:e})",
+                start.as_array()
+            )
+        };
         match (result, expected) {
             (Ok(m), None) => check::mixture(&m, floor),
-            (Err(Error::NoInformation), None) => {}
-            (got, want) => assert_eq!(
-                got.err(),
-                want,
-                "optimal_step({gradient:?}, {mu:e}, {costs:?}, {floor:e})"
-            ),
+            (Err(Error::NoInformation), None) => {
+                let no_gradient = gradient.iter().all(|&g| g == F::ZERO);
+                let spare = F::ONE - F::from_usize(N) * floor;
+                let sixteenth = lit::<F>(1.0 / 16.0);
+                let no_weight = start.as_array().iter().all(|&a| {
+                    let above = if spare > F::ZERO {
+                        ((a - floor) / spare).max(F::ZERO)
+                    } else {
+                        F::ONE
+                    };
+                    above * sixteenth == F::ZERO
+                });
+                assert!(
+                    no_gradient || no_weight,
+                    "{}: NoInformation though a gradient term is positive",
+                    what()
+                );
+            }
+            (got, want) => assert_eq!(got.err(), want, "{}", what()),
         }
     }
 }

@@ -715,11 +715,11 @@ pub fn run(target: &str, bytes: &[u8]) {
         T::arbitrary_take_rest(Unstructured::new(bytes)).expect("every byte string decodes")
     }
     match target {
-        "ops" => crate::ops::run(&decode(bytes)),
-        "rules" => crate::rules::run(&decode(bytes)),
-        "estimate" => crate::estimate::run(&decode(bytes)),
-        "mixture" => crate::mixture::run(&decode(bytes)),
-        "moments" => crate::moments::run(&decode(bytes)),
+        "ops" => crate::ops::run::<f64>(&decode(bytes)),
+        "rules" => crate::rules::run::<f64>(&decode(bytes)),
+        "estimate" => crate::estimate::run::<f64>(&decode(bytes)),
+        "mixture" => crate::mixture::run::<f64>(&decode(bytes)),
+        "moments" => crate::moments::run::<f64>(&decode(bytes)),
         other => panic!("unknown target {other}"),
     }
 }
