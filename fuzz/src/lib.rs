@@ -2,6 +2,10 @@
 //! every target, as a library so the targets stay one line each and the seeds
 //! and regression inputs can be replayed by `cargo test` without libFuzzer.
 //!
+//! Every target body is generic over the float type ([`float::FuzzFloat`]):
+//! each target runs in `f64` (`ops`, `rules`, ...) and in `f32` (`ops_f32`,
+//! `rules_f32`, ...).
+//!
 //! See `FUZZING.md` at the repository root.
 
 pub mod check;

@@ -31,6 +31,13 @@ macro_rules! input {
     )*};
 }
 input!(OpsInput, RulesInput, EstimateInput, MixtureInput, MomentsInput);
+input!(
+    OpsInput<f32>,
+    RulesInput<f32>,
+    EstimateInput<f32>,
+    MixtureInput<f32>,
+    MomentsInput<f32>
+);
 
 fn seed(target: &'static str, name: &'static str, input: impl Input) -> Seed {
     (target, name, Input::encode(&input), format!("{input:?}"))
@@ -698,6 +705,709 @@ fn moments_seeds() -> Vec<Seed> {
     ]
 }
 
+// ---------------------------------------------------------------------------
+// f32 seeds: the same kinds of input at f32's own limits (2^62 = MAX_ABS,
+// f32::MAX, subnormals from 1.4e-45, fl(1/3) > 1/3, 2^24 and u32::MAX counts).
+// ---------------------------------------------------------------------------
+
+const NAN32: f32 = f32::NAN;
+const INF32: f32 = f32::INFINITY;
+/// The smallest positive f32, 1.4e-45.
+const SUB32: f32 = f32::from_bits(1);
+/// `2^62`.
+const MAX_ABS32: f32 = <f32 as misalloc::Float>::MAX_ABS;
+/// `2^-140`: subnormal, but a third of it is not zero.
+const SMALL_SUB32: f32 = f32::from_bits(1 << 9);
+/// The largest f32 below 1/3: the largest valid floor for N = 3.
+const BELOW_THIRD32: f32 = f32::from_bits((1.0f32 / 3.0).to_bits() - 1);
+
+fn pad32(x: &[f32]) -> [f32; 8] {
+    let mut out = [0.0; 8];
+    out[..x.len()].copy_from_slice(x);
+    out
+}
+
+fn config32(rule: Rule, costs: &[f32], floor: f32, warmup: u64) -> ConfigIn<f32> {
+    ConfigIn {
+        rule,
+        costs: pad32(costs),
+        floor,
+        warmup,
+    }
+}
+
+fn rec32(who: Who, technique: usize, f: f32, pdfs: &[f32]) -> Op<f32> {
+    Op::Record {
+        who,
+        technique,
+        f,
+        pdfs: pad32(pdfs),
+    }
+}
+
+fn sim32(who: Who, seed: u64, count: u8, integrand: u8, scale: f32) -> Op<f32> {
+    Op::Simulate {
+        who,
+        seed,
+        count,
+        integrand,
+        scale,
+    }
+}
+
+/// Every query operation once, on main, with f32 arguments.
+fn queries32() -> Vec<Op<f32>> {
+    vec![
+        Op::Select(0.0),
+        Op::Select(0.5),
+        Op::Select(1.0 - f32::EPSILON / 2.0),
+        Op::Select(1.0),
+        Op::Select(-1.0),
+        Op::Select(NAN32),
+        Op::Select(INF32),
+        Op::SelectRng(0),
+        Op::SelectRng(u64::MAX),
+        Op::SampleBudget { budget: 0, min: 0 },
+        Op::SampleBudget { budget: 7, min: 2 },
+        Op::SampleBudget { budget: 100, min: 40 },
+        Op::SampleBudget {
+            budget: (1 << 24) - 1,
+            min: 1,
+        },
+        Op::CostBudget(0.0),
+        Op::CostBudget(100.0),
+        Op::CostBudget(-1.0),
+        Op::CostBudget(NAN32),
+        Op::CostBudget(INF32),
+        Op::CostBudget(1e30),
+        Op::CostBudget(f32::MAX),
+        Op::Sequence(255),
+    ]
+}
+
+fn ops_seeds_f32() -> Vec<Seed> {
+    use Who::{Main, Other};
+    let spec = config32(Rule::MEq, &[1.0, 6.24, 3.28], 0.01, 2);
+    let mut adaptive = vec![
+        sim32(Main, 1, 200, 2, 1.0),
+        Op::Update(Main),
+        sim32(Other, 2, 100, 2, 1.0),
+        Op::Merge(MergeKind::MainFromOther),
+        Op::Update(Main),
+    ];
+    adaptive.extend(queries32());
+    let invalid_samples = vec![
+        rec32(Main, 0, NAN32, &[1.0, 1.0]),
+        rec32(Main, 0, INF32, &[1.0, 1.0]),
+        rec32(Main, 0, 1.0, &[INF32, 1.0]),
+        rec32(Main, 0, 1.0, &[1.0, NAN32]),
+        rec32(Main, 0, 1.0, &[1.0, -1.0]),
+        rec32(Main, 0, 1.0, &[-0.0, 0.0]),
+        rec32(Main, 1, 1.0, &[1.0, 0.0]),
+        rec32(Main, 0, 1.0, &[SUB32, 0.0]),
+        rec32(Main, 0, MAX_ABS32, &[0.5, 0.5]),
+        rec32(Main, 0, MAX_ABS32, &[1.0, 0.0]),
+        rec32(Main, 0, f32::MAX, &[1.0, 1.0]),
+        rec32(Main, 0, 1.0, &[f32::MAX, f32::MAX]),
+        rec32(Main, 128, 1.0, &[1.0, 1.0]),
+        rec32(Main, usize::MAX, 1.0, &[1.0, 1.0]),
+        Op::Learn {
+            who: Main,
+            technique: 1,
+            f: -0.0,
+            pdfs: pad32(&[0.0, 1.0]),
+        },
+        Op::RecordBatch {
+            technique: 0,
+            f: 1.0,
+            pdfs: pad32(&[1.0, NAN32]),
+        },
+        Op::BatchRecord {
+            technique: 0,
+            f: 1.0,
+            pdfs: pad32(&[-1.0, 1.0]),
+        },
+    ];
+    // Subnormal pdfs whose mixture density is subnormal but not zero, with
+    // integrand values small enough that f/p stays within MAX_ABS.
+    let subnormal = vec![
+        rec32(Main, 0, 1e-30, &[SMALL_SUB32, SMALL_SUB32, SMALL_SUB32]),
+        rec32(Main, 1, -1e-30, &[0.0, SMALL_SUB32, 0.0]),
+        rec32(Main, 2, 0.0, &[SMALL_SUB32, 0.0, SMALL_SUB32]),
+        rec32(Main, 0, 1e-27, &[f32::MIN_POSITIVE, SMALL_SUB32, 0.0]),
+        Op::Learn {
+            who: Main,
+            technique: 2,
+            f: 1e-30,
+            pdfs: pad32(&[0.0, 0.0, SMALL_SUB32]),
+        },
+        Op::PlanBatch { budget: 3, min: 1 },
+        Op::RecordBatch {
+            technique: 0,
+            f: 1e-30,
+            pdfs: pad32(&[SMALL_SUB32, SMALL_SUB32, SMALL_SUB32]),
+        },
+        Op::BatchRecord {
+            technique: 1,
+            f: 1e-30,
+            pdfs: pad32(&[SMALL_SUB32, SMALL_SUB32, SMALL_SUB32]),
+        },
+        Op::BatchRecord {
+            technique: 2,
+            f: 1e-30,
+            pdfs: pad32(&[SMALL_SUB32, SMALL_SUB32, SMALL_SUB32]),
+        },
+        sim32(Other, 12, 64, 7, 1.0),
+        Op::Merge(MergeKind::MainFromOther),
+    ];
+    let doubling: Vec<Op<f32>> = [sim32(Main, 5, 40, 5, 1.0), Op::Freeze(Main), Op::Update(Main)]
+        .into_iter()
+        .chain((0..40).map(|_| Op::Merge(MergeKind::MainFromItself)))
+        .chain([
+            Op::Unfreeze(Main),
+            Op::Update(Main),
+            rec32(Main, 0, 1.0, &[1.0, 1.0, 1.0]),
+            Op::Update(Main),
+        ])
+        .collect();
+    let huge = vec![
+        sim32(Main, 7, 255, 3, 1.0),
+        sim32(Main, 8, 255, 2, 1e18),
+        sim32(Other, 9, 255, 5, -4e18),
+        Op::Merge(MergeKind::OtherFromMain),
+        Op::Update(Other),
+        rec32(Main, 1, 4e18, &[1.0, 1.0]),
+        rec32(Main, 1, 1e18, &[0.25, 0.25]),
+    ];
+    let counts = vec![
+        sim32(Main, 13, 64, 2, 1.0),
+        Op::Update(Main),
+        Op::SampleBudget {
+            budget: (1 << 24) - 1,
+            min: 0,
+        },
+        Op::SampleBudget {
+            budget: 1 << 24,
+            min: 0,
+        },
+        Op::SampleBudget {
+            budget: 100_000_007,
+            min: 0,
+        },
+        Op::SampleBudget {
+            budget: u32::MAX,
+            min: u32::MAX / 3,
+        },
+        Op::PlanBatch {
+            budget: (1 << 24) - 1,
+            min: 1,
+        },
+        Op::CostBudget(4e9),
+        Op::CostBudget(1.6e7),
+    ];
+    let batch = vec![
+        sim32(Main, 6, 40, 2, 1.0),
+        Op::Update(Main),
+        Op::PlanBatch { budget: 4, min: 1 },
+        Op::RecordBatch {
+            technique: 0,
+            f: 1e30,
+            pdfs: pad32(&[1e20, 1e20, 1e20]),
+        },
+        Op::RecordBatch {
+            technique: 1,
+            f: 0.75,
+            pdfs: pad32(&[1.0, 1.5, 2.0]),
+        },
+        Op::RecordBatch {
+            technique: 2,
+            f: -1e30,
+            pdfs: pad32(&[f32::MAX / 16.0, 1.0, f32::MAX / 16.0]),
+        },
+        Op::RecordBatch {
+            technique: 2,
+            f: 1.0,
+            pdfs: pad32(&[1.0, 2.0, 3.0]),
+        },
+    ];
+    let optimal = vec![
+        sim32(Main, 14, 200, 2, 1.0),
+        Op::Update(Main),
+        sim32(Other, 15, 100, 4, 1.0),
+        Op::Merge(MergeKind::MainFromOther),
+        Op::Update(Main),
+        Op::Update(Main),
+    ];
+    vec![
+        seed(
+            "ops_f32",
+            "spec_costs_meq_n3",
+            OpsInput {
+                n: 3,
+                main: spec,
+                other: spec,
+                ops: adaptive,
+            },
+        ),
+        seed(
+            "ops_f32",
+            "invalid_samples_n2",
+            OpsInput {
+                n: 2,
+                main: config32(Rule::InverseVariance, &[1.0, 1.0], 0.0, 2),
+                other: config32(Rule::Equal, &[1.0, 1.0], 0.5, 2),
+                ops: invalid_samples,
+            },
+        ),
+        seed(
+            "ops_f32",
+            "invalid_configs_n3",
+            OpsInput {
+                n: 3,
+                main: config32(Rule::SigmaEq, &[1.0, 0.0, 1.0], 0.0, 2),
+                other: config32(
+                    Rule::MEqEfficient,
+                    &[1.0; 3],
+                    f32::from_bits((1.0f32 / 3.0).to_bits() + 1),
+                    0,
+                ),
+                ops: vec![
+                    sim32(Main, 11, 200, 4, 1.0),
+                    Op::Update(Main),
+                    Op::Reset(Main),
+                    Op::Reset(Other),
+                ],
+            },
+        ),
+        seed(
+            "ops_f32",
+            "subnormal_pdfs_n3",
+            OpsInput {
+                n: 3,
+                main: config32(Rule::MEq, &[1.0; 3], 0.0, 2),
+                other: config32(Rule::InverseSecondMoment, &[SUB32, 1.0, f32::MAX], 0.0, 2),
+                ops: subnormal,
+            },
+        ),
+        seed(
+            "ops_f32",
+            "self_merge_count_limit_n3",
+            OpsInput {
+                n: 3,
+                main: config32(Rule::SigmaEq, &[1.0, 1.0, 1.0], BELOW_THIRD32 / 2.0, 2),
+                other: config32(Rule::SigmaEq, &[1.0, 1.0, 1.0], 0.0, 2),
+                ops: doubling,
+            },
+        ),
+        seed(
+            "ops_f32",
+            "near_max_abs_n2",
+            OpsInput {
+                n: 2,
+                main: config32(Rule::MEq, &[1.0, 2.0], 0.0, 2),
+                other: config32(Rule::InverseVariance, &[f32::MAX, f32::MAX], 0.0, 2),
+                ops: huge,
+            },
+        ),
+        seed(
+            "ops_f32",
+            "counts_near_2_24_n8",
+            OpsInput {
+                n: 8,
+                main: config32(
+                    Rule::InverseSecondMoment,
+                    &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0],
+                    0.0125,
+                    2,
+                ),
+                other: config32(Rule::Equal, &[1.0; 8], 0.0, 2),
+                ops: counts,
+            },
+        ),
+        seed(
+            "ops_f32",
+            "batch_huge_pdfs_n3",
+            OpsInput {
+                n: 3,
+                main: config32(Rule::MEq, &[1.0, 1.0, 1.0], 0.1, 4),
+                other: config32(Rule::MEq, &[1.0, 1.0, 1.0], 0.1, 4),
+                ops: batch,
+            },
+        ),
+        seed(
+            "ops_f32",
+            "optimal_n2",
+            OpsInput {
+                n: 2,
+                main: config32(Rule::Optimal, &[1.0, 3.0], 0.05, 4),
+                other: config32(Rule::Optimal, &[1.0, 3.0], 0.05, 4),
+                ops: optimal,
+            },
+        ),
+    ]
+}
+
+fn moments32(rows: &[[f32; 6]]) -> [TechniqueMoments<f32>; 8] {
+    let mut out = [TechniqueMoments::default(); 8];
+    for (m, r) in out.iter_mut().zip(rows) {
+        *m = TechniqueMoments {
+            mu_eq: r[0],
+            sigma_eq: r[1],
+            m_eq: r[2],
+            mu: r[3],
+            second_moment: r[4],
+            variance: r[5],
+        };
+    }
+    out
+}
+
+fn rules_seeds_f32() -> Vec<Seed> {
+    let r = |n, floor, costs: &[f32], moments, f_scale, cost_scale, swap| RulesInput::<f32> {
+        n,
+        floor,
+        costs: pad32(costs),
+        moments,
+        f_scale,
+        cost_scale,
+        swap,
+    };
+    let spec = spec_moments(1).map(|m| TechniqueMoments {
+        mu_eq: m.mu_eq as f32,
+        sigma_eq: m.sigma_eq as f32,
+        m_eq: m.m_eq as f32,
+        mu: m.mu as f32,
+        second_moment: m.second_moment as f32,
+        variance: m.variance as f32,
+    });
+    let spec3 = spec_moments(3).map(|m| TechniqueMoments {
+        mu_eq: m.mu_eq as f32,
+        sigma_eq: m.sigma_eq as f32,
+        m_eq: m.m_eq as f32,
+        mu: m.mu as f32,
+        second_moment: m.second_moment as f32,
+        variance: m.variance as f32,
+    });
+    let one = [1.0f32; 6];
+    let two64 = 18_446_744_073_709_551_616.0f32;
+    let mixed = moments32(&[
+        [1.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+        one,
+        [1e-35, 1e-35, 1e-35, 1e-35, 1e-35, 1e-35],
+        [1e30, 1e30, 1e30, 1e30, f32::MAX, f32::MAX],
+        [-1.0, SUB32, SUB32, -1.0, SUB32, SUB32],
+        [MAX_ABS32, MAX_ABS32, MAX_ABS32, MAX_ABS32, INF32, INF32],
+        [two64, two64, two64, 2.0, two64, two64],
+        [0.25, 0.125, 0.5, 0.25, 0.75, 0.5],
+    ]);
+    vec![
+        seed(
+            "rules_f32",
+            "spec_example_1_costs",
+            r(3, 0.0, &[1.0, 6.24, 3.28], spec, 150, 110, 8),
+        ),
+        seed(
+            "rules_f32",
+            "spec_example_3_infinite",
+            r(3, 0.01, &[1.0; 3], spec3, 100, 130, 17),
+        ),
+        seed(
+            "rules_f32",
+            "all_zero_moments",
+            r(2, 0.0, &[1.0, 1.0], moments32(&[[0.0; 6], [0.0; 6]]), 130, 126, 8),
+        ),
+        seed(
+            "rules_f32",
+            "nan_moment",
+            r(2, 0.25, &[1.0, 2.0], moments32(&[one, [NAN32; 6]]), 128, 128, 8),
+        ),
+        seed(
+            "rules_f32",
+            "largest_valid_floor_n3",
+            r(
+                3,
+                BELOW_THIRD32,
+                &[1.0; 3],
+                moments32(&[one, [2.0; 6], [0.5; 6]]),
+                200,
+                60,
+                9,
+            ),
+        ),
+        seed(
+            "rules_f32",
+            "floor_above_third_n3",
+            r(
+                3,
+                f32::from_bits((1.0f32 / 3.0).to_bits() + 1),
+                &[1.0; 3],
+                moments32(&[one, one, one]),
+                128,
+                128,
+                9,
+            ),
+        ),
+        seed(
+            "rules_f32",
+            "subnormal_and_huge_costs",
+            r(2, 0.0, &[SUB32, f32::MAX], moments32(&[one, one]), 128, 128, 8),
+        ),
+        seed(
+            "rules_f32",
+            "extremes_n8",
+            r(
+                8,
+                0.0125,
+                &[1.0, 2.0, SUB32, f32::MAX, 1e-35, 1e35, 0.5, 3.0],
+                mixed,
+                60,
+                190,
+                0x39,
+            ),
+        ),
+        seed(
+            "rules_f32",
+            "scale_limits_n2",
+            r(
+                2,
+                0.0,
+                &[1.0, 4.0],
+                moments32(&[[1.0, 2.0, 3.0, 1.0, 9.0, 5.0], [2.0, 0.5, 1.0, 2.0, 4.0, 0.25]]),
+                0,
+                255,
+                8,
+            ),
+        ),
+    ]
+}
+
+fn estimate_seeds_f32() -> Vec<Seed> {
+    let est = |value, standard_error, samples| {
+        Step::Add(Estimate::<f32> {
+            value,
+            standard_error,
+            samples,
+        })
+    };
+    let sample = |technique, f, pdfs: &[f32]| Step::Sample {
+        technique,
+        f,
+        pdfs: pad32(pdfs),
+    };
+    let plan = |p: &[u32]| {
+        let mut out = [0u32; 8];
+        out[..p.len()].copy_from_slice(p);
+        out
+    };
+    let doc_batch = vec![
+        sample(0, 0.5, &[1.0, 1.0]),
+        sample(1, 0.25, &[1.0, 0.5]),
+        Step::Flush(plan(&[2, 2])),
+        sample(0, 0.5, &[1.0, 1.0]),
+        sample(0, 0.75, &[1.0, 1.5]),
+        sample(1, 0.25, &[1.0, 0.5]),
+        sample(1, 0.9, &[1.0, 1.8]),
+        Step::Flush(plan(&[1, 1])),
+        Step::AddOneSample,
+        Step::Merge(false),
+        Step::Merge(true),
+    ];
+    let bad_estimates = vec![
+        est(1.0, 0.2, 100),
+        est(4.0, 0.1, 300),
+        est(NAN32, 1.0, 1),
+        est(INF32, 1.0, 1),
+        est(1.0, NAN32, 1),
+        est(1.0, -1.0, 1),
+        est(1.0, 1.0, 0),
+        est(1.0, INF32, 1),
+        est(-0.0, 0.0, 1),
+        est(f32::MAX, 0.0, 2),
+        est(1e30, 1e30, u64::MAX),
+        est(1.0, 1.0, u64::MAX),
+        est(1.0, 1.0, 1 << 40),
+        est(MAX_ABS32, 1e10, 1 << 24),
+        Step::Merge(true),
+        Step::Merge(false),
+    ];
+    let samples_edge = vec![
+        sample(0, 1.0, &[1.0, 0.0, 0.0]),
+        sample(1, 1.0, &[0.0, 1.0, 0.0]),
+        sample(2, MAX_ABS32, &[0.0, 0.0, 1.0]),
+        sample(2, 1.0, &[0.0, 0.0, SUB32]),
+        sample(0, -3.0, &[2.0, 1.0, 0.5]),
+        sample(1, 0.0, &[2.0, 1.0, 0.5]),
+        sample(0, 1e-30, &[SMALL_SUB32, SMALL_SUB32, 0.0]),
+        sample(200, 1.0, &[1.0, 1.0, 1.0]),
+        Step::Flush(plan(&[1, 1, 1])),
+        Step::AddOneSample,
+    ];
+    vec![
+        seed(
+            "estimate_f32",
+            "batch_doc_example_n2",
+            EstimateInput {
+                n: 2,
+                weights: pad32(&[1.0, 1.0]),
+                floor: 0.0,
+                rule: Rule::MEq,
+                plan: plan(&[1, 1]),
+                steps: doc_batch,
+            },
+        ),
+        seed(
+            "estimate_f32",
+            "running_estimate_edges_n1",
+            EstimateInput {
+                n: 1,
+                weights: pad32(&[1.0]),
+                floor: 0.0,
+                rule: Rule::Equal,
+                plan: plan(&[0]),
+                steps: bad_estimates,
+            },
+        ),
+        seed(
+            "estimate_f32",
+            "zero_weight_technique_n3",
+            EstimateInput {
+                n: 3,
+                weights: pad32(&[1.0, 1.0, 0.0]),
+                floor: 0.0,
+                rule: Rule::InverseSecondMoment,
+                plan: plan(&[1, 1, 2]),
+                steps: samples_edge,
+            },
+        ),
+    ]
+}
+
+fn mixture_seeds_f32() -> Vec<Seed> {
+    let m = |n, weights: &[f32], floor, costs: &[f32], budget, min, cost_budget, steps, draws: &[(f32, u64)]| {
+        MixtureInput::<f32> {
+            n,
+            weights: pad32(weights),
+            floor,
+            costs: pad32(costs),
+            budget,
+            min,
+            cost_budget,
+            steps,
+            draws: draws.to_vec(),
+        }
+    };
+    let us = [
+        (0.0, 0),
+        (0.5, 1 << 63),
+        (1.0, u64::MAX),
+        (NAN32, 0xff_ffff_ffff),
+        (-1.0, 1 << 40),
+        (1.0 - f32::EPSILON / 2.0, (1 << 40) - 1),
+    ];
+    vec![
+        seed(
+            "mixture_f32",
+            "doc_example_n3",
+            m(3, &[0.5, 0.3, 0.2], 0.0, &[1.0, 2.0, 3.0], 7, 2, 100.0, 64, &us),
+        ),
+        seed(
+            "mixture_f32",
+            "zero_weight_n3",
+            m(3, &[0.5, 0.0, 0.5], 0.0, &[1.0, 1.0, 1.0], 10, 0, 10.0, 1020, &us),
+        ),
+        seed(
+            "mixture_f32",
+            "subnormal_weights_n2",
+            m(2, &[SUB32, 1.0], 0.5, &[SUB32, SUB32], 255, 1, 0.0, 256, &us),
+        ),
+        seed(
+            "mixture_f32",
+            "huge_weights_n8",
+            m(
+                8,
+                &[f32::MAX; 8],
+                0.125,
+                &[f32::MAX; 8],
+                (1 << 24) - 1,
+                100,
+                f32::MAX,
+                512,
+                &us,
+            ),
+        ),
+        seed(
+            "mixture_f32",
+            "invalid_weights_n2",
+            m(2, &[NAN32, 1.0], -0.0, &[1.0, 0.0], 5, 5, -0.0, 8, &us),
+        ),
+        seed(
+            "mixture_f32",
+            "largest_valid_floor_n3",
+            m(
+                3,
+                &[1.0, 1.0, 1.0],
+                BELOW_THIRD32,
+                &[1.0, 6.24, 3.28],
+                100,
+                34,
+                1e9,
+                1020,
+                &us,
+            ),
+        ),
+        seed(
+            "mixture_f32",
+            "cost_budget_remainders_n2",
+            m(2, &[1.0, 1.0], 0.0, &[1.0, 100.0], 3, 0, 150.0, 16, &us),
+        ),
+        seed(
+            "mixture_f32",
+            "counts_near_2_24_n2",
+            m(2, &[1.0, 3.0], 0.0, &[1.0, 2.0], (1 << 24) - 1, 1 << 22, 3.3e7, 16, &us),
+        ),
+    ]
+}
+
+fn moments_seeds_f32() -> Vec<Seed> {
+    let s = |values: Vec<(f32, f32, u8)>| MomentsInput::<f32> { values };
+    vec![
+        seed(
+            "moments_f32",
+            "doc_example",
+            s(vec![(1.0, 1.0, 0), (2.0, 2.0, 1), (4.0, 4.0, 2)]),
+        ),
+        seed(
+            "moments_f32",
+            "extremes",
+            s(vec![
+                (MAX_ABS32, 1.0, 0),
+                (-MAX_ABS32, 1.0, 1),
+                (MAX_ABS32, -MAX_ABS32, 2),
+                (NAN32, 0.0, 3),
+                (INF32, 1.0, 0),
+                (SUB32, -SUB32, 1),
+                (f32::MAX, 0.0, 2),
+                (-0.0, 0.0, 3),
+                (f32::from_bits(MAX_ABS32.to_bits() + 1), 0.0, 0),
+            ]),
+        ),
+        seed(
+            "moments_f32",
+            "large_mean_small_spread",
+            s((0..64)
+                .map(|k| (1e6 + k as f32 * 0.125, 1e-38 * k as f32, (k % 4) as u8))
+                .collect()),
+        ),
+        seed(
+            "moments_f32",
+            "alternating_signs",
+            s((0..128)
+                .map(|k| (if k % 2 == 0 { 1e18 } else { -1e18 }, k as f32, (k / 32) as u8))
+                .collect()),
+        ),
+    ]
+}
+
 /// Every seed of every target.
 pub fn all() -> Vec<Seed> {
     let mut seeds = ops_seeds();
@@ -705,6 +1415,11 @@ pub fn all() -> Vec<Seed> {
     seeds.extend(estimate_seeds());
     seeds.extend(mixture_seeds());
     seeds.extend(moments_seeds());
+    seeds.extend(ops_seeds_f32());
+    seeds.extend(rules_seeds_f32());
+    seeds.extend(estimate_seeds_f32());
+    seeds.extend(mixture_seeds_f32());
+    seeds.extend(moments_seeds_f32());
     seeds
 }
 
@@ -720,9 +1435,25 @@ pub fn run(target: &str, bytes: &[u8]) {
         "estimate" => crate::estimate::run::<f64>(&decode(bytes)),
         "mixture" => crate::mixture::run::<f64>(&decode(bytes)),
         "moments" => crate::moments::run::<f64>(&decode(bytes)),
+        "ops_f32" => crate::ops::run::<f32>(&decode(bytes)),
+        "rules_f32" => crate::rules::run::<f32>(&decode(bytes)),
+        "estimate_f32" => crate::estimate::run::<f32>(&decode(bytes)),
+        "mixture_f32" => crate::mixture::run::<f32>(&decode(bytes)),
+        "moments_f32" => crate::moments::run::<f32>(&decode(bytes)),
         other => panic!("unknown target {other}"),
     }
 }
 
-/// The targets, in the order `run.sh` runs them.
-pub const TARGETS: [&str; 5] = ["ops", "rules", "estimate", "mixture", "moments"];
+/// The targets, in the order `run.sh` runs them (`cargo fuzz list` order).
+pub const TARGETS: [&str; 10] = [
+    "ops",
+    "rules",
+    "estimate",
+    "mixture",
+    "moments",
+    "ops_f32",
+    "rules_f32",
+    "estimate_f32",
+    "mixture_f32",
+    "moments_f32",
+];

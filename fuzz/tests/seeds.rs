@@ -16,6 +16,11 @@ fn debug_of(target: &str, bytes: &[u8]) -> String {
         "estimate" => d::<misalloc_fuzz::estimate::EstimateInput>(bytes),
         "mixture" => d::<misalloc_fuzz::mixture::MixtureInput>(bytes),
         "moments" => d::<misalloc_fuzz::moments::MomentsInput>(bytes),
+        "ops_f32" => d::<misalloc_fuzz::ops::OpsInput<f32>>(bytes),
+        "rules_f32" => d::<misalloc_fuzz::rules::RulesInput<f32>>(bytes),
+        "estimate_f32" => d::<misalloc_fuzz::estimate::EstimateInput<f32>>(bytes),
+        "mixture_f32" => d::<misalloc_fuzz::mixture::MixtureInput<f32>>(bytes),
+        "moments_f32" => d::<misalloc_fuzz::moments::MomentsInput<f32>>(bytes),
         t => panic!("unknown target {t}"),
     }
 }
