@@ -2,21 +2,25 @@
 //! arbitrary (valid and invalid) sample streams, error atomicity, merge,
 //! budgets, selection, the deterministic sequence, and symmetries of the rules.
 //!
-//! Tolerances are written in units of `ε = f64::EPSILON = 2^-52`; the unit
-//! roundoff of one correctly rounded operation is `u = ε/2`.
+//! Tolerances are written in units of `ε`, the machine epsilon of the float
+//! type the property runs in (`f64::EPSILON = 2^-52`; `f32::EPSILON = 2^-23`
+//! for the `_f32` properties); the unit roundoff of one correctly rounded
+//! operation is `u = ε/2`. The state properties (operation streams, error
+//! atomicity, determinism, merge, selection) run in both float types; their
+//! bounds count roundings, so the same derivation gives each type's tolerance.
 //!
 //! Cases follow `PROPTEST_CASES` (default 256). The RNG seed is fixed unless
 //! `PROPTEST_RNG_SEED` is set, so a run is deterministic.
 
 mod common;
 
-use std::fmt::Debug;
+use std::fmt::{Debug, LowerExp};
 
 use common::spec;
 use misalloc::{
     allocate, cost_budget, sample_budget, select, select_rng, spent, unit_interval, Batch, Config, Error, Estimate,
-    Mixture, Rule, RunningEstimate, RunningMoments, SampleAllocator, TechniqueMoments, TechniqueSequence, Update,
-    MAX_ABS, MEQ_EFFICIENT_ITERATIONS,
+    Float, Mixture, Rule, RunningEstimate, RunningMoments, SampleAllocator, TechniqueMoments, TechniqueSequence,
+    Update, MAX_ABS, MEQ_EFFICIENT_ITERATIONS,
 };
 use proptest::collection::vec;
 use proptest::prelude::*;
@@ -51,32 +55,205 @@ fn proptest_config() -> ProptestConfig {
 }
 
 // ---------------------------------------------------------------------------
+// The float types
+// ---------------------------------------------------------------------------
+
+/// A float type the state properties run in: `f64` with the generators this
+/// file always had, `f32` with the same kinds of value at `f32`'s own limits
+/// (`MAX_ABS = 2^62`, `f32::MAX`, subnormals from `1.4e-45`).
+///
+/// Reference values and tolerances are computed in `f64` ([`TestFloat::to_f64`]
+/// is exact), so for `f32` they bound the crate's rounding, not the test's.
+trait TestFloat: Float + LowerExp {
+    /// `ε` of the type, as an `f64`.
+    const EPS: f64;
+    /// The bits of the type's `unit_interval`: 53 or 24.
+    const UNIT_BITS: u32;
+
+    /// The value as an `f64` (exact).
+    fn to_f64(self) -> f64;
+    /// The bit pattern, widened.
+    fn to_bits64(self) -> u64;
+    /// The largest value of the type not above `x` (`x ≥ 0` finite): so a
+    /// floor `x ≤ 1/N` stays `≤ 1/N` (`fl32(1/3)` is above 1/3).
+    fn down(x: f64) -> Self;
+    /// Any value a caller could pass (see [`wild`]).
+    fn wild() -> BoxedStrategy<Self>;
+    /// Any value as a selection input, the special ones made likely.
+    fn any_u() -> BoxedStrategy<Self>;
+    /// Mixture weights: zeros, subnormal, tiny, ordinary and huge.
+    fn weight() -> BoxedStrategy<Self>;
+    /// The extreme scales of a stream: near `MAX_ABS` and far below `MIN_POSITIVE`.
+    fn edge_scale() -> BoxedStrategy<f64>;
+    /// Scales at which merging two streams of opposite sign may overflow.
+    fn overflow_scale() -> BoxedStrategy<f64>;
+    /// A huge but finite budget (`1e300`, `1e30`).
+    fn huge() -> Self;
+    /// NaN (the positive quiet one).
+    fn nan() -> Self;
+
+    /// The smallest positive value as an `f64`: the absolute error of one
+    /// rounding in the subnormal range, where no relative bound holds.
+    fn subnormal_step() -> f64 {
+        Self::MIN_SUBNORMAL.to_f64()
+    }
+}
+
+impl TestFloat for f64 {
+    const EPS: f64 = f64::EPSILON;
+    const UNIT_BITS: u32 = 53;
+    fn to_f64(self) -> f64 {
+        self
+    }
+    fn to_bits64(self) -> u64 {
+        self.to_bits()
+    }
+    fn down(x: f64) -> Self {
+        x
+    }
+    fn wild() -> BoxedStrategy<f64> {
+        prop_oneof![
+            4 => -1e3..1e3f64,
+            1 => prop_oneof![Just(0.0), Just(-0.0)],
+            1 => prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)],
+            1 => (1u64..1 << 52, any::<bool>()).prop_map(|(m, neg)| if neg { -f64::from_bits(m) } else { f64::from_bits(m) }),
+            1 => (100.0..308.0f64, any::<bool>()).prop_map(|(e, neg)| if neg { -(10f64.powf(e)) } else { 10f64.powf(e) }),
+            1 => (-308.0..-100.0f64).prop_map(|e| 10f64.powf(e)),
+            1 => prop_oneof![Just(MAX_ABS), Just(-MAX_ABS), Just(2.0 * MAX_ABS), Just(f64::MAX), Just(f64::MIN_POSITIVE)],
+            1 => any::<u64>().prop_map(f64::from_bits),
+        ]
+        .boxed()
+    }
+    fn any_u() -> BoxedStrategy<f64> {
+        prop_oneof![
+            2 => 0.0..1.0f64,
+            1 => any::<u64>().prop_map(f64::from_bits),
+            1 => prop_oneof![
+                Just(f64::NAN), Just(-f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(1.0), Just(-0.0),
+                Just(0.0), Just(1.0 - EPS / 2.0), Just(-1.0), Just(2.0), Just(f64::MAX), Just(5e-324)
+            ],
+        ]
+        .boxed()
+    }
+    fn weight() -> BoxedStrategy<f64> {
+        prop_oneof![
+            2 => Just(0.0),
+            6 => 0.0..1.0f64,
+            1 => Just(1.0),
+            1 => (-300.0..300.0f64).prop_map(|e| 10f64.powf(e)),
+            1 => (1u64..1 << 52).prop_map(f64::from_bits),
+        ]
+        .boxed()
+    }
+    fn edge_scale() -> BoxedStrategy<f64> {
+        prop_oneof![Just(1e152), Just(1.5e153), Just(3e153), Just(1e-300), Just(1e-320)].boxed()
+    }
+    fn overflow_scale() -> BoxedStrategy<f64> {
+        (1e152..3.3e153f64).boxed()
+    }
+    fn huge() -> Self {
+        1e300
+    }
+    fn nan() -> Self {
+        f64::NAN
+    }
+}
+
+/// `2^62`, the `f32` magnitude limit.
+const MAX_ABS_F32: f32 = <f32 as Float>::MAX_ABS;
+
+impl TestFloat for f32 {
+    const EPS: f64 = f32::EPSILON as f64;
+    const UNIT_BITS: u32 = 24;
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    fn to_bits64(self) -> u64 {
+        u64::from(self.to_bits())
+    }
+    fn down(x: f64) -> Self {
+        let y = x as f32;
+        if f64::from(y) > x {
+            f32::from_bits(y.to_bits() - 1)
+        } else {
+            y
+        }
+    }
+    fn wild() -> BoxedStrategy<f32> {
+        prop_oneof![
+            4 => -1e3..1e3f32,
+            1 => prop_oneof![Just(0.0), Just(-0.0)],
+            1 => prop_oneof![Just(f32::NAN), Just(f32::INFINITY), Just(f32::NEG_INFINITY)],
+            1 => (1u32..1 << 23, any::<bool>()).prop_map(|(m, neg)| if neg { -f32::from_bits(m) } else { f32::from_bits(m) }),
+            1 => (10.0..38.5f64, any::<bool>()).prop_map(|(e, neg)| if neg { -(10f64.powf(e) as f32) } else { 10f64.powf(e) as f32 }),
+            1 => (-38.0..-10.0f64).prop_map(|e| 10f64.powf(e) as f32),
+            1 => prop_oneof![Just(MAX_ABS_F32), Just(-MAX_ABS_F32), Just(2.0 * MAX_ABS_F32), Just(f32::MAX), Just(f32::MIN_POSITIVE)],
+            1 => any::<u32>().prop_map(f32::from_bits),
+        ]
+        .boxed()
+    }
+    fn any_u() -> BoxedStrategy<f32> {
+        prop_oneof![
+            2 => 0.0..1.0f32,
+            1 => any::<u32>().prop_map(f32::from_bits),
+            1 => prop_oneof![
+                Just(f32::NAN), Just(-f32::NAN), Just(f32::INFINITY), Just(f32::NEG_INFINITY), Just(1.0), Just(-0.0),
+                Just(0.0), Just(1.0 - f32::EPSILON / 2.0), Just(-1.0), Just(2.0), Just(f32::MAX), Just(f32::from_bits(1))
+            ],
+        ]
+        .boxed()
+    }
+    fn weight() -> BoxedStrategy<f32> {
+        prop_oneof![
+            2 => Just(0.0),
+            6 => 0.0..1.0f32,
+            1 => Just(1.0),
+            1 => (-38.0..38.0f64).prop_map(|e| 10f64.powf(e) as f32),
+            1 => (1u32..1 << 23).prop_map(f32::from_bits),
+        ]
+        .boxed()
+    }
+    fn edge_scale() -> BoxedStrategy<f64> {
+        prop_oneof![Just(1e17), Just(2e18), Just(4e18), Just(1e-35), Just(1e-42)].boxed()
+    }
+    fn overflow_scale() -> BoxedStrategy<f64> {
+        (1e17..4.6e18f64).boxed()
+    }
+    fn huge() -> Self {
+        1e30
+    }
+    fn nan() -> Self {
+        f32::NAN
+    }
+}
+
+// ---------------------------------------------------------------------------
 // Exact comparisons
 // ---------------------------------------------------------------------------
 
 /// Bit-for-bit equality of two values whose floats are all reachable by `Debug`.
 ///
-/// `==` alone treats `-0.0 == 0.0`; Rust's `Debug` for `f64` prints the shortest
-/// string that parses back to the same value and keeps the sign of zero, so
-/// equal `Debug` strings plus `==` (which also fails on NaN, which must never be
-/// stored) mean equal bits in every field, private ones included.
+/// `==` alone treats `-0.0 == 0.0`; Rust's `Debug` for `f64` and `f32` prints
+/// the shortest string that parses back to the same value and keeps the sign
+/// of zero, so equal `Debug` strings plus `==` (which also fails on NaN, which
+/// must never be stored) mean equal bits in every field, private ones included.
 fn same_bits<T: PartialEq + Debug>(a: &T, b: &T) -> bool {
     a == b && format!("{a:?}") == format!("{b:?}")
 }
 
-fn bits<const N: usize>(a: &[f64; N]) -> [u64; N] {
-    a.map(f64::to_bits)
+fn bits<const N: usize, F: TestFloat>(a: &[F; N]) -> [u64; N] {
+    a.map(F::to_bits64)
 }
 
-fn estimate_bits(e: Option<Estimate>) -> Option<(u64, u64, u64)> {
-    e.map(|e| (e.value.to_bits(), e.standard_error.to_bits(), e.samples))
+fn estimate_bits<F: TestFloat>(e: Option<Estimate<F>>) -> Option<(u64, u64, u64)> {
+    e.map(|e| (e.value.to_bits64(), e.standard_error.to_bits64(), e.samples))
 }
 
 /// The whole state unchanged: `==`, `Debug` (every private float), and
 /// explicitly the bits of α and of the running estimate.
-fn assert_same_state<const N: usize>(
-    before: &SampleAllocator<N>,
-    after: &SampleAllocator<N>,
+fn assert_same_state<const N: usize, F: TestFloat>(
+    before: &SampleAllocator<N, F>,
+    after: &SampleAllocator<N, F>,
     what: &str,
 ) -> Result<(), TestCaseError> {
     prop_assert!(same_bits(before, after), "{what}: state changed\n{before:?}\n{after:?}");
@@ -147,22 +324,13 @@ fn within_one_is_exact() {
 // ---------------------------------------------------------------------------
 
 /// Any f64 a caller could pass: ordinary, signed zeros, NaN, ±∞, subnormal,
-/// tiny and huge normals, the magnitude limit, and arbitrary bit patterns.
+/// tiny and huge normals, the magnitude limit, and arbitrary bit patterns
+/// ([`TestFloat::wild`]; the `f32` one has the same kinds at `f32`'s limits).
 ///
 /// Boxed, as are the strategies built from it, so that arrays of them do not
 /// build value trees too large for a test thread's stack.
 fn wild() -> BoxedStrategy<f64> {
-    prop_oneof![
-        4 => -1e3..1e3f64,
-        1 => prop_oneof![Just(0.0), Just(-0.0)],
-        1 => prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)],
-        1 => (1u64..1 << 52, any::<bool>()).prop_map(|(m, neg)| if neg { -f64::from_bits(m) } else { f64::from_bits(m) }),
-        1 => (100.0..308.0f64, any::<bool>()).prop_map(|(e, neg)| if neg { -(10f64.powf(e)) } else { 10f64.powf(e) }),
-        1 => (-308.0..-100.0f64).prop_map(|e| 10f64.powf(e)),
-        1 => prop_oneof![Just(MAX_ABS), Just(-MAX_ABS), Just(2.0 * MAX_ABS), Just(f64::MAX), Just(f64::MIN_POSITIVE)],
-        1 => any::<u64>().prop_map(f64::from_bits),
-    ]
-    .boxed()
+    f64::wild()
 }
 
 /// A uniform number in `(0, 1)`: the inverse CDFs below map it to a point where
@@ -173,14 +341,7 @@ fn open_unit() -> impl Strategy<Value = f64> {
 
 /// Any f64 at all as a selection input, with the special values made likely.
 fn any_u() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        2 => 0.0..1.0f64,
-        1 => any::<u64>().prop_map(f64::from_bits),
-        1 => prop_oneof![
-            Just(f64::NAN), Just(-f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(1.0), Just(-0.0),
-            Just(0.0), Just(1.0 - EPS / 2.0), Just(-1.0), Just(2.0), Just(f64::MAX), Just(5e-324)
-        ],
-    ]
+    f64::any_u()
 }
 
 fn rule() -> impl Strategy<Value = Rule> {
@@ -188,34 +349,51 @@ fn rule() -> impl Strategy<Value = Rule> {
 }
 
 fn cost() -> impl Strategy<Value = f64> {
-    prop_oneof![Just(1.0), (-3.0..3.0f64).prop_map(|e| 10f64.powf(e))]
+    cost_of::<f64>()
+}
+
+/// A cost of the type: 1, or `10^e` for `e ∈ [−3, 3)` (rounded to the type).
+fn cost_of<F: TestFloat>() -> impl Strategy<Value = F> {
+    prop_oneof![Just(F::ONE), (-3.0..3.0f64).prop_map(|e| F::from_f64(10f64.powf(e)))]
 }
 
 fn costs<const N: usize>() -> impl Strategy<Value = [f64; N]> {
-    proptest::array::uniform::<_, N>(cost())
+    costs_of::<N, f64>()
+}
+
+fn costs_of<const N: usize, F: TestFloat>() -> impl Strategy<Value = [F; N]> {
+    proptest::array::uniform::<_, N>(cost_of::<F>())
 }
 
 /// A valid configuration: any rule, floor from 0 to exactly `1/N`, costs over
 /// six decades, warm-up 2 to 11.
 fn config<const N: usize>() -> impl Strategy<Value = Config<N>> {
+    config_of::<N, f64>()
+}
+
+/// [`config`] in any float type: the floors are the largest values of the
+/// type not above `x/N` ([`TestFloat::down`]), so every one is valid
+/// (`N · floor ≤ 1` exactly).
+fn config_of<const N: usize, F: TestFloat>() -> impl Strategy<Value = Config<N, F>> {
     let n = N as f64;
-    let floor = prop_oneof![Just(0.0), Just(1.0 / n), (0.0..=1.0f64).prop_map(move |x| x / n)];
-    (rule(), floor, costs::<N>(), 2u64..12)
+    let floor = prop_oneof![
+        Just(F::ZERO),
+        Just(F::down(1.0 / n)),
+        (0.0..=1.0f64).prop_map(move |x| F::down(x / n))
+    ];
+    (rule(), floor, costs_of::<N, F>(), 2u64..12)
         .prop_map(|(rule, floor, costs, warmup)| Config::new(rule).floor(floor).costs(costs).warmup(warmup))
 }
 
 /// Mixture weights: zeros, subnormal, tiny, ordinary and huge, never all zero.
 fn mixture<const N: usize>() -> impl Strategy<Value = Mixture<N>> {
-    let weight = prop_oneof![
-        2 => Just(0.0),
-        6 => 0.0..1.0f64,
-        1 => Just(1.0),
-        1 => (-300.0..300.0f64).prop_map(|e| 10f64.powf(e)),
-        1 => (1u64..1 << 52).prop_map(f64::from_bits),
-    ];
-    (proptest::array::uniform::<_, N>(weight), 0..N).prop_map(|(mut w, keep)| {
-        if w.iter().all(|w| *w == 0.0) {
-            w[keep] = 1.0;
+    mixture_of::<N, f64>()
+}
+
+fn mixture_of<const N: usize, F: TestFloat>() -> impl Strategy<Value = Mixture<N, F>> {
+    (proptest::array::uniform::<_, N>(F::weight()), 0..N).prop_map(|(mut w, keep)| {
+        if w.iter().all(|w| *w == F::ZERO) {
+            w[keep] = F::ONE;
         }
         Mixture::from_weights(w).expect("non-negative finite weights, not all zero")
     })
@@ -223,8 +401,12 @@ fn mixture<const N: usize>() -> impl Strategy<Value = Mixture<N>> {
 
 /// A mixture, possibly with a floor applied.
 fn floored_mixture<const N: usize>() -> impl Strategy<Value = Mixture<N>> {
-    (mixture::<N>(), prop::option::weighted(0.3, 0.0..=1.0f64))
-        .prop_map(|(m, floor)| floor.map_or(m, |x| m.with_floor(x / N as f64).expect("N · floor ≤ 1")))
+    floored_mixture_of::<N, f64>()
+}
+
+fn floored_mixture_of<const N: usize, F: TestFloat>() -> impl Strategy<Value = Mixture<N, F>> {
+    (mixture_of::<N, F>(), prop::option::weighted(0.3, 0.0..=1.0f64))
+        .prop_map(|(m, floor)| floor.map_or(m, |x| m.with_floor(F::down(x / N as f64)).expect("N · floor ≤ 1")))
 }
 
 // ---------------------------------------------------------------------------
@@ -233,7 +415,9 @@ fn floored_mixture<const N: usize>() -> impl Strategy<Value = Mixture<N>> {
 
 /// The integrand of a stream: a quadratic `c0 + c1 x + c2 x²` on `[0, 1]` with
 /// techniques `p_k(x) = (k + 1) x^k`, or (for `N = 3`) a SPEC §6 example with
-/// its three techniques. `scale` multiplies `f`.
+/// its three techniques. `scale` multiplies `f`. Values are computed in `f64`
+/// and, for an `f32` state, rounded to `f32` once, as a caller with `f64`
+/// samplers would pass them.
 #[derive(Clone, Copy, Debug)]
 struct Stream {
     coefficients: [f64; 3],
@@ -268,7 +452,13 @@ impl Stream {
     }
 
     fn realise<const N: usize>(&self, raw: &Raw) -> (usize, f64, [f64; N]) {
-        let (mut f, mut pdfs) = self.sample::<N>(raw.technique, raw.u);
+        self.realise_as::<N, f64>(raw)
+    }
+
+    /// The sample in the state's float type, with its corruption applied.
+    fn realise_as<const N: usize, F: TestFloat>(&self, raw: &Raw<F>) -> (usize, F, [F; N]) {
+        let (f, pdfs) = self.sample::<N>(raw.technique, raw.u);
+        let (mut f, mut pdfs) = (F::from_f64(f), pdfs.map(F::from_f64));
         let mut technique = raw.technique;
         match raw.corrupt {
             None => {}
@@ -295,35 +485,44 @@ fn moderate_stream() -> impl Strategy<Value = Stream> {
 
 /// A stream at any scale, including ones that reach the overflow limits.
 fn stream() -> impl Strategy<Value = Stream> {
+    stream_of::<f64>()
+}
+
+/// [`stream`] with the extreme scales of `F` ([`TestFloat::edge_scale`]).
+fn stream_of<F: TestFloat>() -> impl Strategy<Value = Stream> {
     let scale = prop_oneof![
         6 => Just(1.0),
         1 => Just(-1.0),
         1 => (-40i32..40).prop_map(|e| 2f64.powi(e)),
-        1 => prop_oneof![Just(1e152), Just(1.5e153), Just(3e153), Just(1e-300), Just(1e-320)],
+        1 => F::edge_scale(),
     ];
     (moderate_stream(), scale).prop_map(|(s, scale)| s.with_scale(scale))
 }
 
 #[derive(Clone, Copy, Debug)]
-enum Corrupt {
-    F(f64),
-    Pdf(usize, f64),
+enum Corrupt<F = f64> {
+    F(F),
+    Pdf(usize, F),
     Index(usize),
 }
 
 /// One sample as drawn: technique, uniform number, and possibly one field
 /// replaced by a wild value (or an out-of-range technique index).
 #[derive(Clone, Copy, Debug)]
-struct Raw {
+struct Raw<F = f64> {
     technique: usize,
     u: f64,
-    corrupt: Option<Corrupt>,
+    corrupt: Option<Corrupt<F>>,
 }
 
 fn raw(n: usize, corrupt_probability: f64) -> impl Strategy<Value = Raw> {
+    raw_of::<f64>(n, corrupt_probability)
+}
+
+fn raw_of<F: TestFloat>(n: usize, corrupt_probability: f64) -> impl Strategy<Value = Raw<F>> {
     let corrupt = prop_oneof![
-        1 => wild().prop_map(Corrupt::F),
-        2 => (0..n, wild()).prop_map(|(k, v)| Corrupt::Pdf(k, v)),
+        1 => F::wild().prop_map(Corrupt::F),
+        2 => (0..n, F::wild()).prop_map(|(k, v)| Corrupt::Pdf(k, v)),
         1 => prop_oneof![n..n + 3, Just(usize::MAX)].prop_map(Corrupt::Index),
     ];
     (0..n, open_unit(), prop::option::weighted(corrupt_probability, corrupt)).prop_map(|(technique, u, corrupt)| Raw {
@@ -334,6 +533,10 @@ fn raw(n: usize, corrupt_probability: f64) -> impl Strategy<Value = Raw> {
 }
 
 fn clean_raw(n: usize) -> impl Strategy<Value = Raw> {
+    clean_raw_of::<f64>(n)
+}
+
+fn clean_raw_of<F: TestFloat>(n: usize) -> impl Strategy<Value = Raw<F>> {
     (0..n, open_unit()).prop_map(|(technique, u)| Raw {
         technique,
         u,
@@ -346,51 +549,53 @@ fn clean_raw(n: usize) -> impl Strategy<Value = Raw> {
 // ---------------------------------------------------------------------------
 
 #[derive(Clone, Debug)]
-enum Op {
-    Record(Raw),
-    Learn(Raw),
+enum Op<F = f64> {
+    Record(Raw<F>),
+    Learn(Raw<F>),
     Update,
     Freeze,
     Unfreeze,
     /// Merge the state of another worker that recorded these samples.
-    Merge(Vec<Raw>),
+    Merge(Vec<Raw<F>>),
     PlanBatch(u32, u32),
-    RecordBatch(Raw),
-    Select(f64),
+    RecordBatch(Raw<F>),
+    Select(F),
     Budget(u32, u32),
-    CostBudget(f64),
+    CostBudget(F),
 }
 
 fn sample_budget_value() -> impl Strategy<Value = u32> {
     prop_oneof![Just(0), Just(1), Just(u32::MAX), 0u32..100, any::<u32>()]
 }
 
-fn cost_budget_value() -> impl Strategy<Value = f64> {
+fn cost_budget_value<F: TestFloat>() -> impl Strategy<Value = F> {
     prop_oneof![
-        4 => 0.0..1e4f64,
-        1 => prop_oneof![Just(0.0), Just(-0.0), Just(f64::NAN), Just(f64::INFINITY), Just(-1.0), Just(1e300)],
-        1 => wild(),
+        4 => (0.0..1e4f64).prop_map(F::from_f64),
+        1 => prop_oneof![
+            Just(F::ZERO), Just(-F::ZERO), Just(F::nan()), Just(F::INFINITY), Just(-F::ONE), Just(F::huge())
+        ],
+        1 => F::wild(),
     ]
 }
 
-fn op(n: usize) -> impl Strategy<Value = Op> {
+fn op<F: TestFloat>(n: usize) -> impl Strategy<Value = Op<F>> {
     prop_oneof![
-        10 => raw(n, 0.3).prop_map(Op::Record),
-        3 => raw(n, 0.3).prop_map(Op::Learn),
+        10 => raw_of::<F>(n, 0.3).prop_map(Op::Record),
+        3 => raw_of::<F>(n, 0.3).prop_map(Op::Learn),
         3 => Just(Op::Update),
         1 => Just(Op::Freeze),
         1 => Just(Op::Unfreeze),
-        1 => vec(raw(n, 0.2), 0..24).prop_map(Op::Merge),
+        1 => vec(raw_of::<F>(n, 0.2), 0..24).prop_map(Op::Merge),
         1 => (0u32..64, 0u32..8).prop_map(|(b, m)| Op::PlanBatch(b, m)),
-        3 => raw(n, 0.3).prop_map(Op::RecordBatch),
-        1 => any_u().prop_map(Op::Select),
+        3 => raw_of::<F>(n, 0.3).prop_map(Op::RecordBatch),
+        1 => F::any_u().prop_map(Op::Select),
         1 => (sample_budget_value(), prop_oneof![0u32..8, any::<u32>()]).prop_map(|(b, m)| Op::Budget(b, m)),
-        1 => cost_budget_value().prop_map(Op::CostBudget),
+        1 => cost_budget_value::<F>().prop_map(Op::CostBudget),
     ]
 }
 
-fn ops(n: usize) -> impl Strategy<Value = Vec<Op>> {
-    vec(op(n), 0..160)
+fn ops<F: TestFloat>(n: usize) -> impl Strategy<Value = Vec<Op<F>>> {
+    vec(op::<F>(n), 0..160)
 }
 
 /// `Σ α_i` is 1 within `4 N ε`.
@@ -398,21 +603,22 @@ fn ops(n: usize) -> impl Strategy<Value = Vec<Op>> {
 /// `normalise` computes `α_i = fl(s_i / T)` with `T = fl(Σ s_i)` (relative error
 /// `(N − 1) u`), so `Σ α_i = 1 ± N u` to first order; the floor step
 /// `fl(floor + fl(spare · α_i))` with `spare = fl(1 − fl(N · floor))` adds at
-/// most `(2N + 2) u`, and this test's own summation `(N − 1) u`: in all
-/// `(4N + 1) u ≤ 4 N ε`.
-fn simplex_tolerance(n: usize) -> f64 {
-    4.0 * n as f64 * EPS
+/// most `(2N + 2) u`, and this test's own summation (in the state's type)
+/// `(N − 1) u`: in all `(4N + 1) u ≤ 4 N ε`, with `ε` the type's (second-order
+/// terms, `(N u)²`, are below `10⁻¹¹` even in `f32`).
+fn simplex_tolerance<F: TestFloat>(n: usize) -> f64 {
+    4.0 * n as f64 * F::EPS
 }
 
 /// α finite, `≥ floor` (so `≥ 0`), on the simplex within [`simplex_tolerance`].
-fn check_alpha<const N: usize>(alpha: &[f64; N], floor: f64) -> Result<(), TestCaseError> {
+fn check_alpha<const N: usize, F: TestFloat>(alpha: &[F; N], floor: F) -> Result<(), TestCaseError> {
     prop_assert!(
-        alpha.iter().all(|a| a.is_finite() && *a >= floor && *a >= 0.0),
-        "alpha {alpha:?} floor {floor}"
+        alpha.iter().all(|a| a.is_finite() && *a >= floor && *a >= F::ZERO),
+        "alpha {alpha:?} floor {floor:e}"
     );
-    let sum: f64 = alpha.iter().sum();
+    let sum = alpha.iter().fold(F::ZERO, |s, &a| s + a).to_f64();
     prop_assert!(
-        (sum - 1.0).abs() <= simplex_tolerance(N),
+        (sum - 1.0).abs() <= simplex_tolerance::<F>(N),
         "alpha {alpha:?} sums to 1 + {:e}",
         sum - 1.0
     );
@@ -420,28 +626,31 @@ fn check_alpha<const N: usize>(alpha: &[f64; N], floor: f64) -> Result<(), TestC
 }
 
 /// Every observable of the state is finite and consistent.
-fn check_state<const N: usize>(s: &SampleAllocator<N>) -> Result<(), TestCaseError> {
+fn check_state<const N: usize, F: TestFloat>(s: &SampleAllocator<N, F>) -> Result<(), TestCaseError> {
     check_alpha(s.alpha(), s.config().get_floor())?;
     if let Some(e) = s.estimate() {
-        prop_assert!(e.value.is_finite() && e.standard_error >= 0.0 && e.samples > 0, "{e:?}");
+        prop_assert!(
+            e.value.is_finite() && e.standard_error >= F::ZERO && e.samples > 0,
+            "{e:?}"
+        );
         prop_assert_eq!(e.standard_error.is_infinite(), e.samples < 2);
     }
     for i in 0..N {
         let t = s.technique(i).expect("in range");
         for stream in [t.balance_stream(), t.own_stream()] {
             prop_assert!(
-                stream.mean().is_finite() && stream.mean().abs() <= MAX_ABS,
+                stream.mean().is_finite() && stream.mean().abs() <= F::MAX_ABS,
                 "{stream:?}"
             );
             prop_assert!(
-                stream.sum_sq_dev().is_finite() && stream.sum_sq_dev() >= 0.0,
+                stream.sum_sq_dev().is_finite() && stream.sum_sq_dev() >= F::ZERO,
                 "{stream:?}"
             );
         }
         if let Some(m) = s.moments(i) {
             prop_assert!(m.mu_eq.is_finite() && m.mu.is_finite(), "{m:?}");
             for x in [m.sigma_eq, m.m_eq, m.second_moment, m.variance] {
-                prop_assert!(x.is_finite() && x >= 0.0, "{m:?}");
+                prop_assert!(x.is_finite() && x >= F::ZERO, "{m:?}");
             }
         }
     }
@@ -449,28 +658,28 @@ fn check_state<const N: usize>(s: &SampleAllocator<N>) -> Result<(), TestCaseErr
     Ok(())
 }
 
-struct World<const N: usize> {
-    mis: SampleAllocator<N>,
-    batch: Batch<N>,
+struct World<const N: usize, F: TestFloat = f64> {
+    mis: SampleAllocator<N, F>,
+    batch: Batch<N, F>,
     stream: Stream,
 }
 
-impl<const N: usize> World<N> {
-    fn new(config: Config<N>, stream: Stream) -> Self {
+impl<const N: usize, F: TestFloat> World<N, F> {
+    fn new(config: Config<N, F>, stream: Stream) -> Self {
         World {
             mis: SampleAllocator::new(config).expect("valid config"),
-            batch: Batch::new([0; N]),
+            batch: Batch::with_plan([0; N]),
             stream,
         }
     }
 
     /// Applies one operation, checking what it promises; then the invariants.
-    fn apply(&mut self, op: &Op) -> Result<(), TestCaseError> {
+    fn apply(&mut self, op: &Op<F>) -> Result<(), TestCaseError> {
         let before = self.mis;
         let batch_before = self.batch;
         match op {
             Op::Record(raw) => {
-                let (t, f, p) = self.stream.realise::<N>(raw);
+                let (t, f, p) = self.stream.realise_as::<N, F>(raw);
                 match self.mis.record(t, f, &p) {
                     Ok(c) => {
                         prop_assert!(c.is_finite());
@@ -482,7 +691,7 @@ impl<const N: usize> World<N> {
                 }
             }
             Op::Learn(raw) => {
-                let (t, f, p) = self.stream.realise::<N>(raw);
+                let (t, f, p) = self.stream.realise_as::<N, F>(raw);
                 match self.mis.learn(t, f, &p) {
                     Ok(()) => {
                         self.check_learned(&before, t)?;
@@ -523,7 +732,7 @@ impl<const N: usize> World<N> {
             Op::Merge(raws) => {
                 let mut other = SampleAllocator::new(*self.mis.config()).expect("valid config");
                 for raw in raws {
-                    let (t, f, p) = self.stream.realise::<N>(raw);
+                    let (t, f, p) = self.stream.realise_as::<N, F>(raw);
                     let _ = other.record(t, f, &p);
                 }
                 match self.mis.merge(&other) {
@@ -548,7 +757,7 @@ impl<const N: usize> World<N> {
                 );
             }
             Op::RecordBatch(raw) => {
-                let (t, f, p) = self.stream.realise::<N>(raw);
+                let (t, f, p) = self.stream.realise_as::<N, F>(raw);
                 match self.mis.record_batch(&mut self.batch, t, f, &p) {
                     Ok(()) => {
                         self.check_learned(&before, t)?;
@@ -565,7 +774,7 @@ impl<const N: usize> World<N> {
             }
             Op::Select(u) => {
                 let i = self.mis.select(*u);
-                prop_assert!(i < N && self.mis.alpha()[i] > 0.0, "u = {u:e} gave {i}");
+                prop_assert!(i < N && self.mis.alpha()[i] > F::ZERO, "u = {u:e} gave {i}");
             }
             Op::Budget(budget, minimum) => {
                 let counts = self.mis.sample_budget(*budget, *minimum);
@@ -574,7 +783,7 @@ impl<const N: usize> World<N> {
             Op::CostBudget(budget) => match self.mis.cost_budget(*budget) {
                 Ok(counts) => prop_assert!(spent(&counts, self.mis.config().get_costs()) <= *budget),
                 Err(e) => {
-                    if budget.is_finite() && *budget >= 0.0 {
+                    if budget.is_finite() && *budget >= F::ZERO {
                         prop_assert_eq!(e, Error::BudgetTooLarge);
                     } else {
                         prop_assert_eq!(e, Error::InvalidBudget);
@@ -587,7 +796,7 @@ impl<const N: usize> World<N> {
 
     /// A successful record/learn added one sample to technique `t` and nothing
     /// else; α, configuration and frozen flag did not move.
-    fn check_learned(&self, before: &SampleAllocator<N>, t: usize) -> Result<(), TestCaseError> {
+    fn check_learned(&self, before: &SampleAllocator<N, F>, t: usize) -> Result<(), TestCaseError> {
         for i in 0..N {
             let expected = before.samples()[i] + u64::from(i == t);
             prop_assert_eq!(self.mis.samples()[i], expected);
@@ -599,10 +808,14 @@ impl<const N: usize> World<N> {
     }
 }
 
-fn run_ops<const N: usize>(config: Config<N>, stream: Stream, ops: &[Op]) -> Result<World<N>, TestCaseError> {
+fn run_ops<const N: usize, F: TestFloat>(
+    config: Config<N, F>,
+    stream: Stream,
+    ops: &[Op<F>],
+) -> Result<World<N, F>, TestCaseError> {
     let mut world = World::new(config, stream);
     check_state(&world.mis)?;
-    prop_assert_eq!(bits(world.mis.alpha()), bits(Mixture::<N>::equal().as_array()));
+    prop_assert_eq!(bits(world.mis.alpha()), bits(Mixture::<N, F>::uniform().as_array()));
     for op in ops {
         world.apply(op)?;
     }
@@ -612,16 +825,15 @@ fn run_ops<const N: usize>(config: Config<N>, stream: Stream, ops: &[Op]) -> Res
 /// One plain (non-property) run of the state machine to show the generators
 /// reach the interesting outcomes: if they did not, the invariants above
 /// would hold vacuously.
-#[test]
-fn operation_streams_reach_every_outcome() {
-    let config = Config::<3>::new(Rule::MEq).warmup(2);
+fn reach_every_outcome<F: TestFloat>() {
+    let config = Config::<3, F>::new(Rule::MEq).warmup(2);
     let stream = Stream {
         coefficients: [1.0, -0.5, 2.0],
         example: None,
         scale: 1.0,
     };
     let mut world = World::new(config, stream);
-    let ok = |t, u| Raw {
+    let ok = |t, u| Raw::<F> {
         technique: t,
         u,
         corrupt: None,
@@ -630,10 +842,10 @@ fn operation_streams_reach_every_outcome() {
         world.apply(&Op::Record(ok(k % 3, 0.1 + 0.1 * k as f64))).unwrap();
     }
     world.apply(&Op::Update).unwrap();
-    assert_ne!(bits(world.mis.alpha()), bits(Mixture::<3>::equal().as_array()));
+    assert_ne!(bits(world.mis.alpha()), bits(Mixture::<3, F>::uniform().as_array()));
     world
         .apply(&Op::Record(Raw {
-            corrupt: Some(Corrupt::Pdf(1, f64::NAN)),
+            corrupt: Some(Corrupt::Pdf(1, F::nan())),
             ..ok(0, 0.5)
         }))
         .unwrap();
@@ -641,40 +853,84 @@ fn operation_streams_reach_every_outcome() {
     assert_eq!(world.mis.samples(), [3, 2, 3]);
 }
 
+#[test]
+fn operation_streams_reach_every_outcome() {
+    reach_every_outcome::<f64>();
+}
+
+#[test]
+fn operation_streams_reach_every_outcome_f32() {
+    reach_every_outcome::<f32>();
+}
+
 macro_rules! state_machine_properties {
-    ($($name:ident: $n:literal),*) => {$(
+    ($($name:ident: $n:literal, $f:ty);* $(;)?) => {$(
         proptest! {
             #![proptest_config(proptest_config())]
 
             /// After any sequence of operations on any stream, α is valid, and
             /// every operation that failed left the whole state bit-for-bit as it was.
             #[test]
-            fn $name(config in config::<$n>(), stream in stream(), ops in ops($n)) {
+            fn $name(config in config_of::<$n, $f>(), stream in stream_of::<$f>(), ops in ops::<$f>($n)) {
                 run_ops(config, stream, &ops)?;
             }
         }
     )*};
 }
 
-state_machine_properties!(invariants_hold_for_1: 1, invariants_hold_for_2: 2, invariants_hold_for_3: 3, invariants_hold_for_8: 8);
+state_machine_properties!(
+    invariants_hold_for_1: 1, f64;
+    invariants_hold_for_2: 2, f64;
+    invariants_hold_for_3: 3, f64;
+    invariants_hold_for_8: 8, f64;
+    invariants_hold_for_1_f32: 1, f32;
+    invariants_hold_for_2_f32: 2, f32;
+    invariants_hold_for_3_f32: 3, f32;
+    invariants_hold_for_8_f32: 8, f32;
+);
+
+/// The same operations on the same stream give the same bits.
+fn determinism<const N: usize, F: TestFloat>(
+    config: Config<N, F>,
+    stream: Stream,
+    ops: &[Op<F>],
+    batch: bool,
+) -> Result<(), TestCaseError> {
+    let a = run_ops(config, stream, ops)?;
+    let b = run_ops(config, stream, ops)?;
+    assert_same_state(&a.mis, &b.mis, "determinism")?;
+    if batch {
+        prop_assert!(same_bits(&a.batch, &b.batch));
+    }
+    Ok(())
+}
 
 proptest! {
     #![proptest_config(proptest_config())]
 
     /// The same operations on the same stream give the same bits.
     #[test]
-    fn same_stream_gives_identical_state(config in config::<3>(), stream in stream(), ops in ops(3)) {
-        let a = run_ops(config, stream, &ops)?;
-        let b = run_ops(config, stream, &ops)?;
-        assert_same_state(&a.mis, &b.mis, "determinism")?;
-        prop_assert!(same_bits(&a.batch, &b.batch));
+    fn same_stream_gives_identical_state(config in config::<3>(), stream in stream(), ops in ops::<f64>(3)) {
+        determinism(config, stream, &ops, true)?;
     }
 
     #[test]
-    fn same_stream_gives_identical_state_for_8(config in config::<8>(), stream in stream(), ops in ops(8)) {
-        let a = run_ops(config, stream, &ops)?;
-        let b = run_ops(config, stream, &ops)?;
-        assert_same_state(&a.mis, &b.mis, "determinism")?;
+    fn same_stream_gives_identical_state_for_8(config in config::<8>(), stream in stream(), ops in ops::<f64>(8)) {
+        determinism(config, stream, &ops, false)?;
+    }
+
+    #[test]
+    fn same_stream_gives_identical_state_f32(
+        config in config_of::<3, f32>(), stream in stream_of::<f32>(), ops in ops::<f32>(3)
+    ) {
+        determinism(config, stream, &ops, true)?;
+    }
+
+    #[test]
+    fn same_stream_gives_identical_state_for_8_f32(
+        config in config_of::<8, f32>(), stream in stream_of::<f32>(), ops in ops::<f32>(8)
+    ) {
+        determinism(config, stream, &ops, false)?;
     }
 }
 
@@ -682,14 +938,126 @@ proptest! {
 // Error atomicity of the other stateful types
 // ---------------------------------------------------------------------------
 
-fn estimate_input() -> impl Strategy<Value = Estimate> {
+fn estimate_input<F: TestFloat>() -> impl Strategy<Value = Estimate<F>> {
     let samples = prop_oneof![Just(0u64), 1u64..1000, Just(u64::MAX), Just(u64::MAX / 2)];
-    let se = prop_oneof![2 => 0.0..10.0f64, 1 => wild()];
-    (wild(), se, samples).prop_map(|(value, standard_error, samples)| Estimate {
+    let se = prop_oneof![2 => (0.0..10.0f64).prop_map(F::from_f64), 1 => F::wild()];
+    (F::wild(), se, samples).prop_map(|(value, standard_error, samples)| Estimate {
         value,
         standard_error,
         samples,
     })
+}
+
+/// `RunningMoments::push`: a refused value changes nothing; an accepted one
+/// adds one to the count and keeps every field finite.
+fn push_is_atomic<F: TestFloat>(values: &[F]) -> Result<(), TestCaseError> {
+    let mut acc = RunningMoments::<F>::empty();
+    for &x in values {
+        let before = acc;
+        match acc.push(x) {
+            Ok(()) => {
+                prop_assert_eq!(acc.count(), before.count() + 1);
+                prop_assert!(acc.mean().is_finite() && acc.sum_sq_dev().is_finite() && acc.sum_sq_dev() >= F::ZERO);
+                prop_assert!(acc.mean_square().is_some_and(F::is_finite));
+                prop_assert!(acc.variance().is_none_or(F::is_finite));
+                prop_assert!(acc.standard_error().is_none_or(F::is_finite));
+            }
+            Err(e) => {
+                prop_assert_eq!(
+                    e,
+                    if x.is_finite() {
+                        Error::Overflow
+                    } else {
+                        Error::NonFiniteValue
+                    }
+                );
+                prop_assert!(same_bits(&before, &acc));
+                prop_assert_eq!(before.mean().to_bits64(), acc.mean().to_bits64());
+                prop_assert_eq!(before.sum_sq_dev().to_bits64(), acc.sum_sq_dev().to_bits64());
+            }
+        }
+        // A pushed copy is what push stores, and `pushed` never changes `self`.
+        let copy = acc;
+        let _ = copy.pushed(F::ONE);
+        prop_assert!(same_bits(&copy, &acc));
+    }
+    Ok(())
+}
+
+/// `Batch::record`: a refused sample changes nothing, an accepted one is
+/// counted once; the estimators never return a non-finite value.
+fn batch_is_atomic<F: TestFloat>(planned: [u32; 3], stream: Stream, raws: &[Raw<F>]) -> Result<(), TestCaseError> {
+    let mut batch = Batch::<3, F>::with_plan(planned);
+    for raw in raws {
+        let (t, f, p) = stream.realise_as::<3, F>(raw);
+        let before = batch;
+        match batch.record(t, f, &p) {
+            Ok(()) => {
+                prop_assert!(t < 3);
+                prop_assert_eq!(batch.recorded(t), before.recorded(t) + 1);
+                prop_assert!(batch.recorded(t) <= u64::from(planned[t]));
+            }
+            Err(e) => {
+                if t < 3 && before.recorded(t) == u64::from(planned[t]) && e == (Error::BatchFull { technique: t }) {
+                    // Only a full quota may give BatchFull.
+                } else {
+                    prop_assert!(!matches!(e, Error::BatchFull { .. }), "{e:?}");
+                }
+                prop_assert!(same_bits(&before, &batch), "batch changed on {e:?}");
+            }
+        }
+    }
+    prop_assert_eq!(
+        batch.is_complete(),
+        (0..3).all(|i| batch.recorded(i) == u64::from(planned[i]))
+    );
+    match batch.balance() {
+        Ok(e) => {
+            prop_assert!(batch.is_complete());
+            prop_assert!(e.value.is_finite() && e.standard_error >= F::ZERO);
+        }
+        Err(e) => prop_assert!(
+            matches!(e, Error::BatchIncomplete | Error::InvalidEstimate | Error::Overflow),
+            "{e:?}"
+        ),
+    }
+    match batch.equal_weights() {
+        Ok(e) => prop_assert!(e.value.is_finite() && e.standard_error >= F::ZERO),
+        Err(Error::MissingTechnique { technique }) => prop_assert_eq!(batch.recorded(technique), 0),
+        Err(e) => prop_assert_eq!(e, Error::Overflow),
+    }
+    Ok(())
+}
+
+/// `RunningEstimate::add`: a refused estimate changes nothing; an accepted
+/// one adds its samples and one batch, and the combined estimate is finite
+/// with a standard error that is infinite only if an input's was.
+fn add_is_atomic<F: TestFloat>(estimates: &[Estimate<F>]) -> Result<(), TestCaseError> {
+    let mut run = RunningEstimate::<F>::empty();
+    let mut infinite_input = false;
+    for e in estimates {
+        let before = run;
+        match run.add(e) {
+            Ok(()) => {
+                infinite_input |= e.standard_error.is_infinite();
+                prop_assert_eq!(run.batches(), before.batches() + 1);
+                let combined = run.estimate().expect("a batch was added");
+                prop_assert_eq!(combined.samples, before.estimate().map_or(0, |b| b.samples) + e.samples);
+                prop_assert!(combined.value.is_finite());
+                prop_assert!(combined.standard_error >= F::ZERO);
+                prop_assert!(
+                    combined.standard_error.is_finite() || infinite_input,
+                    "finite inputs gave an infinite standard error: {combined:?}"
+                );
+            }
+            Err(err) => {
+                let valid = e.value.is_finite() && e.standard_error >= F::ZERO && e.samples > 0;
+                prop_assert_eq!(err, if valid { Error::Overflow } else { Error::InvalidEstimate });
+                prop_assert!(same_bits(&before, &run), "running estimate changed on {err:?}");
+            }
+        }
+    }
+    Ok(())
 }
 
 proptest! {
@@ -699,29 +1067,12 @@ proptest! {
     /// adds one to the count and keeps every field finite.
     #[test]
     fn running_moments_push_is_atomic(values in vec(wild(), 0..64)) {
-        let mut acc = RunningMoments::new();
-        for x in values {
-            let before = acc;
-            match acc.push(x) {
-                Ok(()) => {
-                    prop_assert_eq!(acc.count(), before.count() + 1);
-                    prop_assert!(acc.mean().is_finite() && acc.sum_sq_dev().is_finite() && acc.sum_sq_dev() >= 0.0);
-                    prop_assert!(acc.mean_square().is_some_and(f64::is_finite));
-                    prop_assert!(acc.variance().is_none_or(f64::is_finite));
-                    prop_assert!(acc.standard_error().is_none_or(f64::is_finite));
-                }
-                Err(e) => {
-                    prop_assert_eq!(e, if x.is_finite() { Error::Overflow } else { Error::NonFiniteValue });
-                    prop_assert!(same_bits(&before, &acc));
-                    prop_assert_eq!(before.mean().to_bits(), acc.mean().to_bits());
-                    prop_assert_eq!(before.sum_sq_dev().to_bits(), acc.sum_sq_dev().to_bits());
-                }
-            }
-            // A pushed copy is what push stores, and `pushed` never changes `self`.
-            let copy = acc;
-            let _ = copy.pushed(1.0);
-            prop_assert!(same_bits(&copy, &acc));
-        }
+        push_is_atomic(&values)?;
+    }
+
+    #[test]
+    fn running_moments_push_is_atomic_f32(values in vec(f32::wild(), 0..64)) {
+        push_is_atomic(&values)?;
     }
 
     /// `Batch::record`: a refused sample changes nothing, an accepted one is
@@ -732,70 +1083,29 @@ proptest! {
         stream in stream(),
         raws in vec(raw(3, 0.3), 0..48),
     ) {
-        let mut batch = Batch::new(planned);
-        for raw in &raws {
-            let (t, f, p) = stream.realise::<3>(raw);
-            let before = batch;
-            match batch.record(t, f, &p) {
-                Ok(()) => {
-                    prop_assert!(t < 3);
-                    prop_assert_eq!(batch.recorded(t), before.recorded(t) + 1);
-                    prop_assert!(batch.recorded(t) <= u64::from(planned[t]));
-                }
-                Err(e) => {
-                    if t < 3 && before.recorded(t) == u64::from(planned[t]) && e == (Error::BatchFull { technique: t }) {
-                        // Only a full quota may give BatchFull.
-                    } else {
-                        prop_assert!(!matches!(e, Error::BatchFull { .. }), "{e:?}");
-                    }
-                    prop_assert!(same_bits(&before, &batch), "batch changed on {e:?}");
-                }
-            }
-        }
-        prop_assert_eq!(batch.is_complete(), (0..3).all(|i| batch.recorded(i) == u64::from(planned[i])));
-        match batch.balance() {
-            Ok(e) => {
-                prop_assert!(batch.is_complete());
-                prop_assert!(e.value.is_finite() && e.standard_error >= 0.0);
-            }
-            Err(e) => prop_assert!(matches!(e, Error::BatchIncomplete | Error::InvalidEstimate | Error::Overflow), "{e:?}"),
-        }
-        match batch.equal_weights() {
-            Ok(e) => prop_assert!(e.value.is_finite() && e.standard_error >= 0.0),
-            Err(Error::MissingTechnique { technique }) => prop_assert_eq!(batch.recorded(technique), 0),
-            Err(e) => prop_assert_eq!(e, Error::Overflow),
-        }
+        batch_is_atomic(planned, stream, &raws)?;
+    }
+
+    #[test]
+    fn batch_record_is_atomic_f32(
+        planned in proptest::array::uniform3(0u32..6),
+        stream in stream_of::<f32>(),
+        raws in vec(raw_of::<f32>(3, 0.3), 0..48),
+    ) {
+        batch_is_atomic(planned, stream, &raws)?;
     }
 
     /// `RunningEstimate::add`: a refused estimate changes nothing; an accepted
     /// one adds its samples and one batch, and the combined estimate is finite
     /// with a standard error that is infinite only if an input's was.
     #[test]
-    fn running_estimate_add_is_atomic(estimates in vec(estimate_input(), 0..16)) {
-        let mut run = RunningEstimate::new();
-        let mut infinite_input = false;
-        for e in &estimates {
-            let before = run;
-            match run.add(e) {
-                Ok(()) => {
-                    infinite_input |= e.standard_error.is_infinite();
-                    prop_assert_eq!(run.batches(), before.batches() + 1);
-                    let combined = run.estimate().expect("a batch was added");
-                    prop_assert_eq!(combined.samples, before.estimate().map_or(0, |b| b.samples) + e.samples);
-                    prop_assert!(combined.value.is_finite());
-                    prop_assert!(combined.standard_error >= 0.0);
-                    prop_assert!(
-                        combined.standard_error.is_finite() || infinite_input,
-                        "finite inputs gave an infinite standard error: {combined:?}"
-                    );
-                }
-                Err(err) => {
-                    let valid = e.value.is_finite() && e.standard_error >= 0.0 && e.samples > 0;
-                    prop_assert_eq!(err, if valid { Error::Overflow } else { Error::InvalidEstimate });
-                    prop_assert!(same_bits(&before, &run), "running estimate changed on {err:?}");
-                }
-            }
-        }
+    fn running_estimate_add_is_atomic(estimates in vec(estimate_input::<f64>(), 0..16)) {
+        add_is_atomic(&estimates)?;
+    }
+
+    #[test]
+    fn running_estimate_add_is_atomic_f32(estimates in vec(estimate_input::<f32>(), 0..16)) {
+        add_is_atomic(&estimates)?;
     }
 }
 
@@ -831,32 +1141,53 @@ impl Spread {
 ///   `δ² n_a n_b / n` with `n_a n_b / n ≤ n/4` adds `≤ 6 n² u max x²`.
 ///
 /// These are first-order worst cases, far above the typical error, and far
-/// below the O(1) relative error of a wrong combination formula.
-fn assert_streams_close(seq: &RunningMoments, merged: &RunningMoments, spread: Spread) -> Result<(), TestCaseError> {
+/// below the O(1) relative error of a wrong combination formula. `ε` and `u`
+/// are the state's: the same bound holds in `f32`, whose technique streams
+/// are plain Welford and whose one-sample stream is Welford with Kahan-
+/// compensated sums (more accurate; the merge folds the compensation in
+/// first), with `n ≤ 200` so that every count converts to `f32` exactly and
+/// `n ε ≤ 3 · 10⁻⁵` keeps the second-order terms negligible.
+///
+/// A result in the subnormal range is rounded to a multiple of the smallest
+/// subnormal `s`, an absolute error of up to `s/2` that no relative bound
+/// covers (in `f32`, a stream of values near `10⁻²²` has squared deviations
+/// there). Each Welford step rounds four times (the quotient and the sum of
+/// the mean update, the product and the sum of the deviation term; a
+/// difference with a subnormal result is exact), at most `2s` absolute in all,
+/// so each pass errs by at most `2ns` more, and the two passes and the merge
+/// by less than `8ns`: both bounds get `8 n s`.
+fn assert_streams_close<F: TestFloat>(
+    seq: &RunningMoments<F>,
+    merged: &RunningMoments<F>,
+    spread: Spread,
+) -> Result<(), TestCaseError> {
     prop_assert_eq!(seq.count(), merged.count());
     prop_assert_eq!(seq.count(), spread.count);
     let n = spread.count as f64;
-    let mean_tolerance = 8.0 * n * EPS * spread.max_abs;
-    let ssd_tolerance = 16.0 * n * n * EPS * spread.max_abs * spread.max_abs;
+    let subnormal = 8.0 * n * F::subnormal_step();
+    let mean_tolerance = 8.0 * n * F::EPS * spread.max_abs + subnormal;
+    let ssd_tolerance = 16.0 * n * n * F::EPS * spread.max_abs * spread.max_abs + subnormal;
+    let (seq_mean, merged_mean) = (seq.mean().to_f64(), merged.mean().to_f64());
     prop_assert!(
-        (seq.mean() - merged.mean()).abs() <= mean_tolerance,
+        (seq_mean - merged_mean).abs() <= mean_tolerance,
         "mean {} vs {} (tolerance {mean_tolerance:e})",
-        seq.mean(),
-        merged.mean()
+        seq_mean,
+        merged_mean
     );
+    let (seq_ssd, merged_ssd) = (seq.sum_sq_dev().to_f64(), merged.sum_sq_dev().to_f64());
     prop_assert!(
-        (seq.sum_sq_dev() - merged.sum_sq_dev()).abs() <= ssd_tolerance,
+        (seq_ssd - merged_ssd).abs() <= ssd_tolerance,
         "sum of squared deviations {} vs {} (tolerance {ssd_tolerance:e})",
-        seq.sum_sq_dev(),
-        merged.sum_sq_dev()
+        seq_ssd,
+        merged_ssd
     );
     Ok(())
 }
 
-fn merge_matches_sequential<const N: usize>(
-    config: Config<N>,
+fn merge_matches_sequential<const N: usize, F: TestFloat>(
+    config: Config<N, F>,
     stream: Stream,
-    raws: &[Raw],
+    raws: &[Raw<F>],
     split: usize,
 ) -> Result<(), TestCaseError> {
     let split = split % (raws.len() + 1);
@@ -866,16 +1197,16 @@ fn merge_matches_sequential<const N: usize>(
     let mut own = [Spread::default(); N];
     let mut contributions = Spread::default();
     for (k, raw) in raws.iter().enumerate() {
-        let (t, f, p) = stream.realise::<N>(raw);
+        let (t, f, p) = stream.realise_as::<N, F>(raw);
         let half = if k < split { &mut first } else { &mut second };
         let a = sequential.record(t, f, &p);
         let b = half.record(t, f, &p);
         prop_assert_eq!(a, b, "same α, same sample, same result");
         if let Ok(c) = a {
-            let sum = p.iter().fold(0.0, |s, q| s + q);
-            balance[t].add(f / sum);
-            own[t].add(f / p[t]);
-            contributions.add(c);
+            let sum = p.iter().fold(F::ZERO, |s, &q| s + q);
+            balance[t].add((f / sum).to_f64());
+            own[t].add((f / p[t]).to_f64());
+            contributions.add(c.to_f64());
         }
     }
     let mut merged = first;
@@ -892,13 +1223,22 @@ fn merge_matches_sequential<const N: usize>(
         (Some(s), Some(m)) => {
             prop_assert_eq!(s.samples, m.samples);
             let n = s.samples as f64;
-            let mean_tolerance = 8.0 * n * EPS * contributions.max_abs;
-            prop_assert!((s.value - m.value).abs() <= mean_tolerance, "{s:?} vs {m:?}");
+            let subnormal = 8.0 * n * F::subnormal_step();
+            let mean_tolerance = 8.0 * n * F::EPS * contributions.max_abs + subnormal;
+            prop_assert!(
+                (s.value.to_f64() - m.value.to_f64()).abs() <= mean_tolerance,
+                "{s:?} vs {m:?}"
+            );
             if s.samples >= 2 {
                 // `se² n (n − 1)` is the sum of squared deviations, recovered
-                // with a further `≤ 6u` relative rounding (sqrt, square, two products).
-                let ssd = |e: Estimate| e.standard_error * e.standard_error * n * (n - 1.0);
-                let ssd_tolerance = 16.0 * n * n * EPS * contributions.max_abs.powi(2) + 6.0 * EPS * ssd(s);
+                // with a further `≤ 6u` relative rounding (the crate's
+                // division by `n − 1` and by `n` and its sqrt, squared here).
+                let ssd = |e: Estimate<F>| {
+                    let se = e.standard_error.to_f64();
+                    se * se * n * (n - 1.0)
+                };
+                let ssd_tolerance =
+                    16.0 * n * n * F::EPS * contributions.max_abs.powi(2) + 6.0 * F::EPS * ssd(s) + subnormal;
                 prop_assert!((ssd(s) - ssd(m)).abs() <= ssd_tolerance, "{s:?} vs {m:?}");
             }
         }
@@ -909,7 +1249,11 @@ fn merge_matches_sequential<const N: usize>(
 
 /// Merging an empty state changes nothing (bit for bit), and merging a state
 /// into an empty one copies its accumulators and estimate exactly.
-fn merge_empty_is_identity<const N: usize>(config: Config<N>, stream: Stream, ops: &[Op]) -> Result<(), TestCaseError> {
+fn merge_empty_is_identity<const N: usize, F: TestFloat>(
+    config: Config<N, F>,
+    stream: Stream,
+    ops: &[Op<F>],
+) -> Result<(), TestCaseError> {
     let world = run_ops(config, stream, ops)?;
     let state = world.mis;
     let empty = SampleAllocator::new(config).expect("valid config");
@@ -929,68 +1273,101 @@ fn merge_empty_is_identity<const N: usize>(config: Config<N>, stream: Stream, op
     Ok(())
 }
 
+/// Near the magnitude limit, merging can overflow; it then fails with
+/// `Overflow` and leaves the receiver bit-for-bit unchanged.
+fn merge_overflow<F: TestFloat>(stream: Stream, scale: f64, a: &[Raw<F>], b: &[Raw<F>]) -> Result<(), TestCaseError> {
+    let stream = stream.with_scale(scale);
+    let fresh = SampleAllocator::new(Config::<2, F>::new(Rule::MEq)).expect("valid config");
+    let (mut x, mut y) = (fresh, fresh);
+    for raw in a {
+        let (t, f, p) = stream.realise_as::<2, F>(raw);
+        let _ = x.record(t, f, &p);
+    }
+    for raw in b {
+        let (t, f, p) = stream.with_scale(-scale).realise_as::<2, F>(raw);
+        let _ = y.record(t, f, &p);
+    }
+    let before = x;
+    match x.merge(&y) {
+        Ok(()) => check_state(&x)?,
+        Err(e) => {
+            prop_assert_eq!(e, Error::Overflow);
+            assert_same_state(&before, &x, "merge overflow")?;
+        }
+    }
+    Ok(())
+}
+
+macro_rules! merge_halves_properties {
+    ($($name:ident: $n:literal, $f:ty);* $(;)?) => {$(
+        proptest! {
+            #![proptest_config(proptest_config())]
+
+            #[test]
+            fn $name(
+                config in config_of::<$n, $f>(),
+                stream in moderate_stream(),
+                raws in vec(raw_of::<$f>($n, 0.1), 0..200),
+                split in any::<usize>(),
+            ) {
+                merge_matches_sequential(config, stream, &raws, split)?;
+            }
+        }
+    )*};
+}
+
+merge_halves_properties!(
+    merge_of_halves_matches_sequential_pass_3: 3, f64;
+    merge_of_halves_matches_sequential_pass_2: 2, f64;
+    merge_of_halves_matches_sequential_pass_8: 8, f64;
+    merge_of_halves_matches_sequential_pass_3_f32: 3, f32;
+    merge_of_halves_matches_sequential_pass_2_f32: 2, f32;
+    merge_of_halves_matches_sequential_pass_8_f32: 8, f32;
+);
+
+macro_rules! merge_empty_properties {
+    ($($name:ident: $n:literal, $f:ty);* $(;)?) => {$(
+        proptest! {
+            #![proptest_config(proptest_config())]
+
+            #[test]
+            fn $name(config in config_of::<$n, $f>(), stream in stream_of::<$f>(), ops in ops::<$f>($n)) {
+                merge_empty_is_identity(config, stream, &ops)?;
+            }
+        }
+    )*};
+}
+
+merge_empty_properties!(
+    merging_an_empty_state_is_identity_1: 1, f64;
+    merging_an_empty_state_is_identity_3: 3, f64;
+    merging_an_empty_state_is_identity_1_f32: 1, f32;
+    merging_an_empty_state_is_identity_3_f32: 3, f32;
+);
+
 proptest! {
     #![proptest_config(proptest_config())]
-
-    #[test]
-    fn merge_of_halves_matches_sequential_pass_3(
-        config in config::<3>(), stream in moderate_stream(), raws in vec(raw(3, 0.1), 0..200), split in any::<usize>()
-    ) {
-        merge_matches_sequential(config, stream, &raws, split)?;
-    }
-
-    #[test]
-    fn merge_of_halves_matches_sequential_pass_2(
-        config in config::<2>(), stream in moderate_stream(), raws in vec(raw(2, 0.1), 0..200), split in any::<usize>()
-    ) {
-        merge_matches_sequential(config, stream, &raws, split)?;
-    }
-
-    #[test]
-    fn merge_of_halves_matches_sequential_pass_8(
-        config in config::<8>(), stream in moderate_stream(), raws in vec(raw(8, 0.1), 0..200), split in any::<usize>()
-    ) {
-        merge_matches_sequential(config, stream, &raws, split)?;
-    }
-
-    #[test]
-    fn merging_an_empty_state_is_identity_1(config in config::<1>(), stream in stream(), ops in ops(1)) {
-        merge_empty_is_identity(config, stream, &ops)?;
-    }
-
-    #[test]
-    fn merging_an_empty_state_is_identity_3(config in config::<3>(), stream in stream(), ops in ops(3)) {
-        merge_empty_is_identity(config, stream, &ops)?;
-    }
 
     /// Near the magnitude limit, merging can overflow; it then fails with
     /// `Overflow` and leaves the receiver bit-for-bit unchanged.
     #[test]
     fn merge_overflow_is_atomic(
         stream in moderate_stream(),
-        scale in 1e152..3.3e153f64,
+        scale in f64::overflow_scale(),
         a in vec(clean_raw(2), 0..80),
         b in vec(clean_raw(2), 0..80),
     ) {
-        let stream = stream.with_scale(scale);
-        let fresh = SampleAllocator::new(Config::<2>::new(Rule::MEq)).expect("valid config");
-        let (mut x, mut y) = (fresh, fresh);
-        for raw in &a {
-            let (t, f, p) = stream.realise::<2>(raw);
-            let _ = x.record(t, f, &p);
-        }
-        for raw in &b {
-            let (t, f, p) = stream.with_scale(-scale).realise::<2>(raw);
-            let _ = y.record(t, f, &p);
-        }
-        let before = x;
-        match x.merge(&y) {
-            Ok(()) => check_state(&x)?,
-            Err(e) => {
-                prop_assert_eq!(e, Error::Overflow);
-                assert_same_state(&before, &x, "merge overflow")?;
-            }
-        }
+        merge_overflow(stream, scale, &a, &b)?;
+    }
+
+    #[test]
+    fn merge_overflow_is_atomic_f32(
+        stream in moderate_stream(),
+        scale in f32::overflow_scale(),
+        a in vec(clean_raw_of::<f32>(2), 0..80),
+        b in vec(clean_raw_of::<f32>(2), 0..80),
+    ) {
+        merge_overflow(stream, scale, &a, &b)?;
     }
 }
 
@@ -1169,26 +1546,62 @@ proptest! {
 /// either `⌊L K⌋` or `⌈L K⌉` grid points for its length `L`, so
 /// `|count_i − L K| < 1`. `L` differs from `α_i` by the rounding of one
 /// addition (`≤ 2u`), and the last positive technique also owns `[C_last, 1)`,
-/// of length `≤ 4Nε` (the simplex bound): so `|count_i − α_i K| < 1 + 8NεK`.
-fn check_grid<const N: usize>(m: &Mixture<N>, grid: u32) -> Result<(), TestCaseError> {
+/// of length `≤ 4Nε` (the simplex bound). The grid points themselves are
+/// rounded once in the type (`k + ½` and `K` are exact, `K < 2^24`): that
+/// moves each end of the interval by at most `u`, one more `2uK = εK`. In all
+/// `|count_i − α_i K| < 1 + (4N + 2)εK ≤ 1 + 8NεK`, with the type's `ε`.
+fn check_grid<const N: usize, F: TestFloat>(m: &Mixture<N, F>, grid: u32) -> Result<(), TestCaseError> {
     let alpha = m.as_array();
     let mut counts = [0u32; N];
     for k in 0..grid {
-        let i = select(m, (f64::from(k) + 0.5) / f64::from(grid));
-        prop_assert!(i < N && alpha[i] > 0.0);
+        let i = select(m, (F::from_u32(k) + F::from_f64(0.5)) / F::from_u32(grid));
+        prop_assert!(i < N && alpha[i] > F::ZERO);
         counts[i] += 1;
     }
     let k = f64::from(grid);
-    let slack = 1.0 + 8.0 * N as f64 * EPS * k;
+    let slack = 1.0 + 8.0 * N as f64 * F::EPS * k;
     for i in 0..N {
         prop_assert!(
-            (f64::from(counts[i]) - alpha[i] * k).abs() < slack,
+            (f64::from(counts[i]) - alpha[i].to_f64() * k).abs() < slack,
             "technique {i}: {} of {grid} for α {alpha:?}",
             counts[i]
         );
-        if alpha[i] == 0.0 {
+        if alpha[i] == F::ZERO {
             prop_assert_eq!(counts[i], 0);
         }
+    }
+    Ok(())
+}
+
+/// Any value at all selects an index in range with positive weight.
+fn select_total<const N: usize, F: TestFloat>(m: &Mixture<N, F>, us: &[F]) -> Result<(), TestCaseError> {
+    for &u in us {
+        let i = select(m, u);
+        prop_assert!(
+            i < N && m.as_array()[i] > F::ZERO,
+            "u = {u:e} gave {i} for {:?}",
+            m.as_array()
+        );
+    }
+    Ok(())
+}
+
+/// `select_rng` is `select` of the type's `unit_interval` of one `next_u64`,
+/// and that is exactly the top `B` bits over `2^B ∈ [0, 1)` (`B` = 53, 24).
+fn select_rng_is_select_of_top_bits<F: TestFloat>(
+    m: &Mixture<3, F>,
+    seed: u64,
+    bits: u64,
+) -> Result<(), TestCaseError> {
+    let u = F::unit_interval(bits);
+    prop_assert!(u >= F::ZERO && u < F::ONE);
+    let top = bits >> (64 - F::UNIT_BITS);
+    prop_assert_eq!(u.to_f64() * 2f64.powi(F::UNIT_BITS as i32), top as f64);
+    let mut rng = XorShiftRng::seed_from_u64(seed);
+    let mut copy = rng.clone();
+    for _ in 0..64 {
+        let i = select_rng(m, &mut rng);
+        prop_assert_eq!(i, select(m, F::unit_interval(copy.next_u64())));
     }
     Ok(())
 }
@@ -1204,18 +1617,28 @@ proptest! {
 
     #[test]
     fn select_is_total_3(m in floored_mixture::<3>(), us in vec(any_u(), 1..64)) {
-        for u in us {
-            let i = select(&m, u);
-            prop_assert!(i < 3 && m.as_array()[i] > 0.0, "u = {u:e} gave {i} for {:?}", m.as_array());
-        }
+        select_total(&m, &us)?;
     }
 
     #[test]
     fn select_is_total_8(m in floored_mixture::<8>(), us in vec(any_u(), 1..64)) {
-        for u in us {
-            let i = select(&m, u);
-            prop_assert!(i < 8 && m.as_array()[i] > 0.0, "u = {u:e} gave {i} for {:?}", m.as_array());
-        }
+        select_total(&m, &us)?;
+    }
+
+    /// Any f32 at all selects an index in range with positive weight.
+    #[test]
+    fn select_is_total_1_f32(m in floored_mixture_of::<1, f32>(), u in f32::any_u()) {
+        prop_assert_eq!(select(&m, u), 0);
+    }
+
+    #[test]
+    fn select_is_total_3_f32(m in floored_mixture_of::<3, f32>(), us in vec(f32::any_u(), 1..64)) {
+        select_total(&m, &us)?;
+    }
+
+    #[test]
+    fn select_is_total_8_f32(m in floored_mixture_of::<8, f32>(), us in vec(f32::any_u(), 1..64)) {
+        select_total(&m, &us)?;
     }
 
     #[test]
@@ -1233,19 +1656,35 @@ proptest! {
         check_grid(&m, grid)?;
     }
 
+    #[test]
+    fn select_frequencies_match_alpha_on_a_grid_2_f32(m in floored_mixture_of::<2, f32>(), grid in 1u32..5000) {
+        check_grid(&m, grid)?;
+    }
+
+    #[test]
+    fn select_frequencies_match_alpha_on_a_grid_3_f32(m in floored_mixture_of::<3, f32>(), grid in 1u32..5000) {
+        check_grid(&m, grid)?;
+    }
+
+    #[test]
+    fn select_frequencies_match_alpha_on_a_grid_8_f32(m in floored_mixture_of::<8, f32>(), grid in 1u32..5000) {
+        check_grid(&m, grid)?;
+    }
+
     /// `select_rng` is `select` of `unit_interval` of one `next_u64`, and
     /// `unit_interval` is exactly `(bits >> 11) / 2^53 ∈ [0, 1)`.
     #[test]
     fn select_rng_is_select_of_53_bits(m in floored_mixture::<3>(), seed in any::<u64>(), bits in any::<u64>()) {
-        let u = unit_interval(bits);
-        prop_assert!((0.0..1.0).contains(&u));
-        prop_assert_eq!(u * 9_007_199_254_740_992.0, (bits >> 11) as f64);
-        let mut rng = XorShiftRng::seed_from_u64(seed);
-        let mut copy = rng.clone();
-        for _ in 0..64 {
-            let i = select_rng(&m, &mut rng);
-            prop_assert_eq!(i, select(&m, unit_interval(copy.next_u64())));
-        }
+        prop_assert_eq!(unit_interval(bits).to_bits(), <f64 as Float>::unit_interval(bits).to_bits());
+        select_rng_is_select_of_top_bits(&m, seed, bits)?;
+    }
+
+    /// In `f32`, `unit_interval` is exactly `(bits >> 40) / 2^24 ∈ [0, 1)`.
+    #[test]
+    fn select_rng_is_select_of_24_bits_f32(
+        m in floored_mixture_of::<3, f32>(), seed in any::<u64>(), bits in any::<u64>()
+    ) {
+        select_rng_is_select_of_top_bits(&m, seed, bits)?;
     }
 }
 
@@ -1253,9 +1692,11 @@ proptest! {
 /// is Binomial(n, α_i); every count is within 4 standard errors
 /// `4 √(n α_i (1 − α_i))` of `n α_i` (each check fails by chance with
 /// probability ≈ 6e-5 under the normal approximation, which is accurate here
-/// since every `n α_i (1 − α_i)` is at least 90), and a zero weight is never drawn.
-#[test]
-fn select_rng_frequencies_are_binomial() {
+/// since every `n α_i (1 − α_i)` is at least 90), and a zero weight is never
+/// drawn. In `f32`, `u` takes `2^24` values, so each selection probability is
+/// `α_i` within `2^-24 + 2Nε` (the grid and the rounded cumulative sums), a
+/// bias of under 0.2 draws in `n = 10^5`, against a `4σ` of at least 38.
+fn binomial_frequencies<F: TestFloat>() {
     let mixtures: Vec<[f64; 3]> = spec::table()
         .iter()
         .map(|row| row.alpha)
@@ -1264,8 +1705,8 @@ fn select_rng_frequencies_are_binomial() {
     let n = 100_000u32;
     let mut rng = XorShiftRng::seed_from_u64(20_140_517);
     for weights in mixtures {
-        let m = Mixture::from_weights(weights).unwrap();
-        let alpha = m.as_array();
+        let m = Mixture::<3, F>::from_weights(weights.map(F::from_f64)).unwrap();
+        let alpha = m.as_array().map(F::to_f64);
         let mut counts = [0u32; 3];
         for _ in 0..n {
             counts[select_rng(&m, &mut rng)] += 1;
@@ -1284,6 +1725,16 @@ fn select_rng_frequencies_are_binomial() {
             );
         }
     }
+}
+
+#[test]
+fn select_rng_frequencies_are_binomial() {
+    binomial_frequencies::<f64>();
+}
+
+#[test]
+fn select_rng_frequencies_are_binomial_f32() {
+    binomial_frequencies::<f32>();
 }
 
 // ---------------------------------------------------------------------------
