@@ -1444,7 +1444,7 @@ pub fn run(target: &str, bytes: &[u8]) {
     }
 }
 
-/// The targets, in the order `run.sh` runs them (`cargo fuzz list` order).
+/// Every target, the `f64` ones first (`run.sh` runs them in `cargo fuzz list`'s order).
 pub const TARGETS: [&str; 10] = [
     "ops",
     "rules",
