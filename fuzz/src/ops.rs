@@ -490,9 +490,11 @@ impl<const N: usize, F: FuzzFloat> CheckedBatch<N, F> {
 
     /// Records, in the reference, a sample the batch accepted: the balance
     /// term `N_i f / Σ_k N_k p_k` in `f64`, scaled by the largest planned pdf
-    /// `M` (`N_i (f/M) / Σ_k N_k (p_k/M)`, where `f/M ≤ f/p_i ≤ MAX_ABS` and the
-    /// denominator is at least 1, so nothing overflows), relative error below
-    /// `(N + 3) · 2⁻⁵³`; and the equal-weight term `f / S` as the crate forms it.
+    /// `M` (`N_i (f/M) / Σ_{N_k > 0} N_k (p_k/M)`, where `f/M ≤ f/p_i ≤ MAX_ABS`
+    /// and the denominator is at least 1, so nothing overflows; unplanned
+    /// techniques are left out, as `p_k/M` may overflow for them), relative
+    /// error below `(N + 3) · 2⁻⁵³`; and the equal-weight term `f / S` as the
+    /// crate forms it.
     fn accepted(&mut self, technique: usize, f: F, pdfs: &[F; N]) {
         let planned = self.batch.planned();
         let largest = planned
@@ -503,6 +505,7 @@ impl<const N: usize, F: FuzzFloat> CheckedBatch<N, F> {
         let denominator = planned
             .iter()
             .zip(pdfs)
+            .filter(|(&n, _)| n > 0)
             .fold(0.0, |s, (&n, p)| s + f64::from(n) * (p.to_f64() / largest));
         let term = f64::from(planned[technique]) * (f.to_f64() / largest) / denominator;
         self.balance[technique].add(term);
