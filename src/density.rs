@@ -91,7 +91,7 @@ pub(crate) fn weighted_density<const N: usize, F: Float>(
     pdfs: &[F; N],
 ) -> Result<WeightedRatio<F>, Error> {
     let sum = weights.iter().zip(pdfs).fold(F::ZERO, |s, (&w, &p)| s + w * p);
-    if sum >= F::MIN_POSITIVE && sum <= F::MAX {
+    if sum >= F::MIN_NORMAL && sum <= F::MAX {
         return Ok(WeightedRatio {
             ratio: bounded(f / sum)?,
             scaled_sum: sum,
@@ -107,7 +107,7 @@ pub(crate) fn weighted_density<const N: usize, F: Float>(
 #[inline]
 pub(crate) fn weighted_ratio<const N: usize, F: Float>(f: F, weights: &[F; N], pdfs: &[F; N]) -> Result<F, Error> {
     let sum = weights.iter().zip(pdfs).fold(F::ZERO, |s, (&w, &p)| s + w * p);
-    let ratio = if sum >= F::MIN_POSITIVE && sum <= F::MAX {
+    let ratio = if sum >= F::MIN_NORMAL && sum <= F::MAX {
         f / sum
     } else {
         rescaled_ratio(f, weights, pdfs)
@@ -125,7 +125,7 @@ pub(crate) fn weighted_ratio<const N: usize, F: Float>(f: F, weights: &[F; N], p
 fn rescaled_ratio<const N: usize, F: Float>(f: F, weights: &[F; N], pdfs: &[F; N]) -> F {
     match rescaled(f, weights, pdfs) {
         Ok(r) => r.ratio,
-        Err(Error::ZeroMixtureDensity) => F::NAN,
+        Err(Error::ZeroMixtureDensity) => F::QUIET_NAN,
         Err(_) => F::INFINITY,
     }
 }

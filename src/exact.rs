@@ -18,7 +18,7 @@ use crate::float::Float;
 /// `(m, s)` with `x · 2^SUBNORMAL_SHIFT = m · 2^s` exactly, for a finite `x`
 /// (the sign is ignored).
 pub(crate) fn fixed<F: Float>(x: F) -> (u64, u32) {
-    let bits = x.to_bits64();
+    let bits = x.raw_bits();
     let fraction = bits & low_mask(F::FRACTION_BITS);
     let field = bits.checked_shr(F::FRACTION_BITS).unwrap_or(0) & exponent_mask::<F>();
     match u32::try_from(field) {
@@ -154,7 +154,7 @@ pub(crate) fn to_float<F: Float>(w: &[u32], scale: u32) -> F {
     if field >= exponent_mask::<F>() {
         return F::INFINITY;
     }
-    F::from_bits64(field.checked_shl(F::FRACTION_BITS).unwrap_or(0) | (m & low_mask(F::FRACTION_BITS)))
+    F::from_raw_bits(field.checked_shl(F::FRACTION_BITS).unwrap_or(0) | (m & low_mask(F::FRACTION_BITS)))
 }
 
 /// The exponent field's mask, `2^(bits) − 1` (2047 for `f64`, 255 for `f32`):

@@ -56,7 +56,7 @@ pub trait Float:
     const MAX: Self;
     /// A quiet NaN.
     #[doc(hidden)]
-    const NAN: Self;
+    const QUIET_NAN: Self;
     /// The largest magnitude a streamed value may have: `2^510` for `f64`,
     /// `2^62` for `f32`, so that its square (and the square of a difference of
     /// two such values) stays far below [`Float::MAX`].
@@ -66,7 +66,7 @@ pub trait Float:
     /// The smallest positive (subnormal) value.
     const MIN_SUBNORMAL: Self;
     /// The smallest positive normal value.
-    const MIN_POSITIVE: Self;
+    const MIN_NORMAL: Self;
 
     /// What a [`crate::RunningMoments`] keeps beyond its mean and sum of
     /// squared deviations: nothing (`()`) for `f64`; for `f32`, the rounding
@@ -112,7 +112,7 @@ pub trait Float:
     /// `self as u32`: truncated, saturating, NaN to 0.
     fn to_u32(self) -> u32;
     /// `self as f64` (exact for both types).
-    fn to_f64(self) -> f64;
+    fn into_f64(self) -> f64;
     /// `self · 2^exponent`, exact unless the result overflows or is subnormal
     /// ([`libm::scalbn`], [`libm::scalbnf`]).
     #[doc(hidden)]
@@ -156,10 +156,10 @@ pub trait Float:
     const COST_ZERO: Self::CostLimbs;
     /// The bit pattern, in the low bits of a `u64`.
     #[doc(hidden)]
-    fn to_bits64(self) -> u64;
+    fn raw_bits(self) -> u64;
     /// The float of a bit pattern in the low bits of a `u64` (the rest ignored).
     #[doc(hidden)]
-    fn from_bits64(bits: u64) -> Self;
+    fn from_raw_bits(bits: u64) -> Self;
 }
 
 impl Float for f64 {
@@ -170,12 +170,12 @@ impl Float for f64 {
     const ONE: Self = 1.0;
     const INFINITY: Self = f64::INFINITY;
     const MAX: Self = f64::MAX;
-    const NAN: Self = f64::NAN;
+    const QUIET_NAN: Self = f64::NAN;
     /// `2^510`.
     const MAX_ABS: Self = 3.351_951_982_485_649_3e153;
     const NO_COUNT: u64 = 0;
     const MIN_SUBNORMAL: Self = f64::from_bits(1);
-    const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
+    const MIN_NORMAL: Self = f64::MIN_POSITIVE;
 
     fn welford(mean: Self, sum_sq_dev: Self, (): (), x: Self, n: Self) -> (Self, Self, ()) {
         let delta = x - mean;
@@ -222,7 +222,7 @@ impl Float for f64 {
     fn to_u32(self) -> u32 {
         self as u32
     }
-    fn to_f64(self) -> f64 {
+    fn into_f64(self) -> f64 {
         self
     }
     fn scale_by_power_of_two(self, exponent: i32) -> Self {
@@ -245,10 +245,10 @@ impl Float for f64 {
     const QUOTA_ZERO: [u32; 38] = [0; 38];
     type CostLimbs = [u32; 104];
     const COST_ZERO: [u32; 104] = [0; 104];
-    fn to_bits64(self) -> u64 {
+    fn raw_bits(self) -> u64 {
         self.to_bits()
     }
-    fn from_bits64(bits: u64) -> Self {
+    fn from_raw_bits(bits: u64) -> Self {
         f64::from_bits(bits)
     }
 }
@@ -262,12 +262,12 @@ impl Float for f32 {
     const ONE: Self = 1.0;
     const INFINITY: Self = f32::INFINITY;
     const MAX: Self = f32::MAX;
-    const NAN: Self = f32::NAN;
+    const QUIET_NAN: Self = f32::NAN;
     /// `2^62`.
     const MAX_ABS: Self = 4.611_686e18;
     const NO_COUNT: u32 = 0;
     const MIN_SUBNORMAL: Self = f32::from_bits(1);
-    const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
+    const MIN_NORMAL: Self = f32::MIN_POSITIVE;
 
     fn welford(
         mean: Self,
@@ -325,7 +325,7 @@ impl Float for f32 {
     fn to_u32(self) -> u32 {
         self as u32
     }
-    fn to_f64(self) -> f64 {
+    fn into_f64(self) -> f64 {
         f64::from(self)
     }
     fn scale_by_power_of_two(self, exponent: i32) -> Self {
@@ -369,10 +369,10 @@ impl Float for f32 {
     const QUOTA_ZERO: [u32; 8] = [0; 8];
     type CostLimbs = [u32; 18];
     const COST_ZERO: [u32; 18] = [0; 18];
-    fn to_bits64(self) -> u64 {
+    fn raw_bits(self) -> u64 {
         u64::from(self.to_bits())
     }
-    fn from_bits64(bits: u64) -> Self {
+    fn from_raw_bits(bits: u64) -> Self {
         f32::from_bits(bits as u32)
     }
 }

@@ -34,7 +34,7 @@ fn overflowing_batch<F: Float>(pdf: F) {
     let estimate = batch.balance().unwrap();
     // Each term is one quotient of two rounded sums; the mean of equal terms is
     // exact; two means are added: a few ulps in all.
-    assert_relative_eq!(estimate.value.to_f64(), 10.0, max_relative = 8.0 * epsilon::<F>());
+    assert_relative_eq!(estimate.value.into_f64(), 10.0, max_relative = 8.0 * epsilon::<F>());
     assert_eq!(through_allocator.balance().unwrap(), estimate);
 }
 
@@ -87,7 +87,7 @@ fn optimal_step_with_huge_mean<F: Float>(mu: F, scale: F) {
     let stepped = optimal_step(&current, &huge, mu, &costs, F::ZERO).unwrap();
     let reference = optimal_step(&current, &gradient, mu / scale, &costs, F::ZERO).unwrap();
     for (a, b) in stepped.as_array().iter().zip(reference.as_array()) {
-        assert_relative_eq!(a.to_f64(), b.to_f64(), max_relative = 64.0 * epsilon::<F>());
+        assert_relative_eq!(a.into_f64(), b.into_f64(), max_relative = 64.0 * epsilon::<F>());
     }
 }
 
