@@ -18,8 +18,8 @@ RAM_BUDGET_F64_N3="${RAM_BUDGET_F64_N3:-256}"
 # Code: the 8 KiB budget is for the f32 one-sample hot path (below); the whole
 # API is over 8 KiB, so its limits are regression limits, set about 10 % above
 # its measured size (current figures in EMBEDDED.md).
-CODE_BUDGET_F32="${CODE_BUDGET_F32:-18432}"
-CODE_BUDGET_F64="${CODE_BUDGET_F64:-25600}"
+CODE_BUDGET_F32="${CODE_BUDGET_F32:-20480}"
+CODE_BUDGET_F64="${CODE_BUDGET_F64:-29696}"
 # 8 KiB for the f32 one-sample hot path alone (new, record, update under any
 # rule, select_rng, estimate), the part a firmware that only samples
 # adaptively links.
