@@ -4,10 +4,10 @@
 //! * `record/N`: [`SampleAllocator::record`] over a stream of 1024 pre-drawn
 //!   samples, beside `baseline/N`: the bare minimum a balance-heuristic loop
 //!   does anyway, `q = Σ α_k p_k` and `sum += f / q`, over the same stream;
-//!   `record/N` runs under `Rule::MEq`, `record_optimal/N` under `Rule::Optimal`,
+//!   `record/N` runs under `Rule::MEq`, `record_optimal/N` under `misalloc::Strategy::Optimal`,
 //!   which also keeps the gradient window (the rule's extra bookkeeping).
 //! * `update/N/rule` for every rule, each on a fresh copy of a state whose
-//!   `Rule::Optimal` gradient window holds 1024 samples (so `Optimal` takes its
+//!   `misalloc::Strategy::Optimal` gradient window holds 1024 samples (so `Optimal` takes its
 //!   step rather than return at an empty window), `select` (from `u` and from
 //!   an RNG), `sample_budget` and `cost_budget`, and `merge`, for N = 3 and 16.
 //!
@@ -49,9 +49,9 @@ fn stream<const N: usize>() -> Vec<Sample<N>> {
 }
 
 /// A state that has learned from the stream (so every rule has moments).
-fn warm<const N: usize>(rule: Rule, samples: &[Sample<N>]) -> SampleAllocator<N> {
+fn warm<const N: usize>(rule: impl Into<misalloc::Strategy>, samples: &[Sample<N>]) -> SampleAllocator<N> {
     let costs = core::array::from_fn(|i| 1.0 + i as f64);
-    let mut mis = SampleAllocator::new(Config::new(rule).costs(costs)).unwrap();
+    let mut mis = SampleAllocator::new(Config::new(rule).with_costs(costs)).unwrap();
     for s in samples {
         mis.record(s.technique, s.f, &s.pdfs).unwrap();
     }
@@ -74,7 +74,10 @@ fn record_n<const N: usize>(c: &mut Criterion) {
             black_box(sum)
         })
     });
-    for (name, rule) in [("record", Rule::MEq), ("record_optimal", Rule::Optimal)] {
+    for (name, rule) in [
+        ("record", Rule::MEq.into()),
+        ("record_optimal", misalloc::Strategy::Optimal),
+    ] {
         let mut mis = warm(rule, &samples);
         group.bench_function(BenchmarkId::new(name, N), |b| {
             b.iter(|| {
@@ -98,7 +101,7 @@ fn record(c: &mut Criterion) {
 fn update_n<const N: usize>(c: &mut Criterion) {
     let samples = stream::<N>();
     let mut group = c.benchmark_group(format!("update/{N}"));
-    for rule in Rule::ALL {
+    for rule in misalloc::Strategy::ALL {
         // After warm's update the window is empty: refill it, and update a
         // fresh copy each time (the copy is made outside the timing).
         let mut primed = warm(rule, &samples);
@@ -106,7 +109,7 @@ fn update_n<const N: usize>(c: &mut Criterion) {
             primed.record(s.technique, s.f, &s.pdfs).unwrap();
         }
         group.bench_function(format!("{rule:?}"), |b| {
-            b.iter_batched_ref(|| primed, |mis| black_box(mis).update(), BatchSize::SmallInput)
+            b.iter_batched_ref(|| primed.clone(), |mis| black_box(mis).update(), BatchSize::SmallInput)
         });
     }
     group.finish();
@@ -163,7 +166,7 @@ fn selection(c: &mut Criterion) {
 fn budget_n<const N: usize>(c: &mut Criterion) {
     let mis = warm(Rule::MEq, &stream::<N>());
     let mixture: Mixture<N> = *mis.mixture();
-    let costs: [f64; N] = *mis.config().get_costs();
+    let costs: [f64; N] = *mis.config().costs();
     let mut group = c.benchmark_group(format!("budget/{N}"));
     group.bench_function("sample_budget_1000", |b| {
         b.iter(|| sample_budget(black_box(&mixture), black_box(1000), 0))
@@ -189,7 +192,7 @@ fn merge_n<const N: usize>(c: &mut Criterion) {
     c.benchmark_group("merge")
         .bench_function(BenchmarkId::from_parameter(N), |b| {
             b.iter(|| {
-                let mut merged = black_box(a);
+                let mut merged = black_box(a.clone());
                 let _ = merged.merge(black_box(&b_state));
                 merged
             })

@@ -27,7 +27,7 @@ fn main() -> Result<(), misalloc::Error> {
     let exact = allocate(rule, &example.technique_moments(), &[1.0; 3], floor)?;
 
     let mut rng = XorShiftRng::seed_from_u64(2018);
-    let mut mis = SampleAllocator::<3>::new(Config::new(rule).floor(floor))?;
+    let mut mis = SampleAllocator::<3>::new(Config::new(rule).with_floor(floor))?;
 
     println!("SPEC Example 1, rule {rule:?}, floor {floor}, update every {UPDATE_EVERY} samples");
     println!(

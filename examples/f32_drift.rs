@@ -38,7 +38,7 @@ fn main() -> Result<(), misalloc::Error> {
     let mut wide = SampleAllocator::<3>::new(Config::new(Rule::MEq))?;
     let mut narrow = SampleAllocator::<3, f32>::new(Config::new(Rule::MEq))?;
     let mu = spec::integrate_domain(|x| example.f(x));
-    let mut estimate = RunningMoments::<f32>::empty();
+    let mut estimate = RunningMoments::<f32>::new();
     let mut rng = XorShiftRng::seed_from_u64(2018);
     println!(
         "| samples | max abs. error of α | max rel. error μ_eq | max rel. error M_eq | rel. error of the f32 estimate stream | f64 (estimate − μ)/SE |"

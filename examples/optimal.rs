@@ -1,6 +1,6 @@
-//! `Rule::Optimal` against its targets: realised `N·Var` of the adaptive
+//! `misalloc::Strategy::Optimal` against its targets: realised `N·Var` of the adaptive
 //! one-sample estimator at `N = 10⁴` samples (warm-up included) under
-//! `Rule::Optimal`, beside `MEq` and `Equal` from the same seeds, on SPEC
+//! `misalloc::Strategy::Optimal`, beside `MEq` and `Equal` from the same seeds, on SPEC
 //! Examples 1–3, and the cost-aware form on Example 1 (`C_T · N·Var`); then the
 //! same for the adaptive multi-sample balance estimator (batches of 128, an
 //! update after each), which has no target.
@@ -18,7 +18,7 @@ use spec::Example;
 
 fn main() {
     let runs = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1000);
-    println!("Rule::Optimal: realised N·Var at N = {SAMPLES}, {runs} seeded runs, update every {UPDATE_EVERY}, floor {FLOOR}");
+    println!("misalloc::Strategy::Optimal: realised N·Var at N = {SAMPLES}, {runs} seeded runs, update every {UPDATE_EVERY}, floor {FLOOR}");
     println!(
         "{:<22} {:>18} {:>18} {:>18} {:>8}",
         "setting", "Optimal", "MEq", "Equal", "target"
@@ -36,9 +36,9 @@ fn main() {
             let scale = if costs == unit { 1.0 } else { m.cost_per_sample };
             (m.n_var * scale, m.n_var_se * scale)
         };
-        let (o, os) = cell(Rule::Optimal);
-        let (m, ms) = cell(Rule::MEq);
-        let (e, es) = cell(Rule::Equal);
+        let (o, os) = cell(misalloc::Strategy::Optimal);
+        let (m, ms) = cell(Rule::MEq.into());
+        let (e, es) = cell(Rule::Equal.into());
         let verdict = if o + 2.0 * os <= target {
             "met"
         } else if o - 2.0 * os > target {
@@ -66,9 +66,9 @@ fn main() {
         };
         println!(
             "{label:<22} {:>18} {:>18} {:>18}",
-            cell(Rule::Optimal),
-            cell(Rule::MEq),
-            cell(Rule::Equal)
+            cell(misalloc::Strategy::Optimal),
+            cell(Rule::MEq.into()),
+            cell(Rule::Equal.into())
         );
     }
 }

@@ -10,13 +10,13 @@
 //! ```
 //!
 //! Arguments: mode (`record`, `record_optimal` (the same under
-//! `Rule::Optimal`, which also keeps the gradient window), `baseline`,
+//! `misalloc::Strategy::Optimal`, which also keeps the gradient window), `baseline`,
 //! `validated` (the baseline with each sample checked as `record` checks it,
 //! through `one_sample_balance`), `estimated` (that, plus the one-sample
 //! estimate's Welford stream),
 //! `select_u`, `select_rng`, `update` and `update_optimal` (one `update` per
 //! pre-drawn sample, each on a fresh copy of a state that has recorded the
-//! 1024 samples, so `Rule::Optimal` steps from a full window; the copy is
+//! 1024 samples, so `misalloc::Strategy::Optimal` steps from a full window; the copy is
 //! counted under both rules)), the
 //! technique count N (3 or 16) and the number of passes over 1024 pre-drawn
 //! samples. The difference between the instruction totals of two pass
@@ -38,9 +38,9 @@ fn run<const N: usize>(mode: &str, passes: usize) {
         .collect();
     let us: Vec<f64> = (0..STREAM).map(|_| uniform()).collect();
     let rule = if mode.ends_with("_optimal") {
-        Rule::Optimal
+        misalloc::Strategy::Optimal
     } else {
-        Rule::MEq
+        Rule::MEq.into()
     };
     let mut mis = SampleAllocator::<N>::new(Config::new(rule)).expect("valid config");
     let alpha = *mis.alpha();
@@ -115,7 +115,7 @@ fn run<const N: usize>(mode: &str, passes: usize) {
             }
             let mut updated = 0;
             for _ in 0..passes * STREAM {
-                let mut fresh = black_box(mis);
+                let mut fresh = black_box(mis.clone());
                 updated += usize::from(fresh.update() == misalloc::Update::Updated);
                 black_box(&fresh);
             }

@@ -16,14 +16,14 @@ use crate::moments::TechniqueMoments;
 ///
 /// ```
 /// use misalloc::RunningMoments;
-/// let mut a = RunningMoments::new();
+/// let mut a = RunningMoments::<f64>::new();
 /// for x in [1.0, 2.0, 4.0] { a.push(x)?; }
 /// assert_eq!(a.count(), 3);
 /// assert!((a.mean() - 7.0 / 3.0).abs() < 1e-15);
 /// assert!((a.variance().unwrap() - 7.0 / 3.0).abs() < 1e-14);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct RunningMoments<F: Float = f64> {
     count: F::Count,
     mean: F,
@@ -31,16 +31,10 @@ pub struct RunningMoments<F: Float = f64> {
     carry: F::Carry,
 }
 
-impl RunningMoments {
-    /// An empty `f64` accumulator ([`RunningMoments::empty`] for any float type).
-    pub const fn new() -> Self {
-        Self::empty()
-    }
-}
-
 impl<F: Float> RunningMoments<F> {
     /// An empty accumulator.
-    pub const fn empty() -> Self {
+    #[must_use]
+    pub const fn new() -> Self {
         RunningMoments {
             count: F::NO_COUNT,
             mean: F::ZERO,
@@ -90,12 +84,22 @@ impl<F: Float> RunningMoments<F> {
     /// larger in magnitude than [`Float::MAX_ABS`], or one that would make the
     /// running sum of squares (or, for `f32`, the count) overflow
     /// ([`Error::Overflow`]) is refused and nothing changes.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NonFiniteValue`] for a NaN or infinite value; [`Error::Overflow`]
+    /// for one beyond [`Float::MAX_ABS`] or one that would overflow the running sum
+    /// of squares (or, for `f32`, the count). Nothing changes on error.
     pub fn push(&mut self, x: F) -> Result<(), Error> {
         *self = self.pushed(x)?;
         Ok(())
     }
 
     /// The accumulator with `x` added, without changing `self`.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`RunningMoments::push`].
     pub fn pushed(&self, x: F) -> Result<Self, Error> {
         if !x.is_finite() {
             return Err(Error::NonFiniteValue);
@@ -109,18 +113,27 @@ impl<F: Float> RunningMoments<F> {
     }
 
     /// Combines `other` into `self`, as if its values had been pushed here.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Overflow`] if the combined count or sum of squared deviations
+    /// would overflow; nothing changes then.
     pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
         *self = self.merged(other)?;
         Ok(())
     }
 
     /// The combination of `self` and `other`, without changing either.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`RunningMoments::merge`].
     pub fn merged(&self, other: &Self) -> Result<Self, Error> {
         if other.count() == 0 {
-            return Ok(*self);
+            return Ok(self.clone());
         }
         if self.count() == 0 {
-            return Ok(*other);
+            return Ok(other.clone());
         }
         let count = self.count().checked_add(other.count()).ok_or(Error::Overflow)?;
         let (na, nb, n) = (
@@ -167,7 +180,7 @@ pub const MAX_ABS: f64 = <f64 as Float>::MAX_ABS;
 /// `F = f(x) / Σ_k p_k(x)` and `G = f(x) / p_i(x)` ([mathematics §2](crate::mathematics)).
 ///
 /// Both streams see the same samples, so they share one count.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct TechniqueAccumulator<F: Float = f64> {
     count: F::Count,
     eq: Deviations<F>,
@@ -201,16 +214,10 @@ impl<F: Float> Deviations<F> {
     }
 }
 
-impl TechniqueAccumulator {
-    /// An empty `f64` accumulator ([`TechniqueAccumulator::empty`] for any float type).
-    pub const fn new() -> Self {
-        Self::empty()
-    }
-}
-
 impl<F: Float> TechniqueAccumulator<F> {
     /// An empty accumulator.
-    pub const fn empty() -> Self {
+    #[must_use]
+    pub const fn new() -> Self {
         let empty = Deviations {
             mean: F::ZERO,
             sum_sq_dev: F::ZERO,
@@ -238,6 +245,10 @@ impl<F: Float> TechniqueAccumulator<F> {
     }
 
     /// The accumulator with one more sample of ratios `F = f/S` and `G = f/p_i`.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`RunningMoments::push`], for either ratio.
     pub fn pushed(&self, f_over_sum: F, f_over_own: F) -> Result<Self, Error> {
         let eq = self.balance_stream().pushed(f_over_sum)?;
         let own = self.own_stream().pushed(f_over_own)?;
@@ -249,6 +260,10 @@ impl<F: Float> TechniqueAccumulator<F> {
     }
 
     /// The combination of two accumulators of the same technique.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`RunningMoments::merge`], for either stream.
     pub fn merged(&self, other: &Self) -> Result<Self, Error> {
         let eq = self.balance_stream().merged(&other.balance_stream())?;
         let own = self.own_stream().merged(&other.own_stream())?;

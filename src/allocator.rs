@@ -2,22 +2,16 @@
 //! moments and decides how the next samples are split.
 
 use crate::accumulator::{RunningMoments, TechniqueAccumulator};
+use crate::adapter::Adapter;
 use crate::budget::{cost_budget, sample_budget};
 use crate::config::Config;
-use crate::density::{weighted_density, weighted_ratio};
 use crate::error::Error;
 use crate::estimators::{Batch, Estimate};
 use crate::float::Float;
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
-use crate::optimal::{merge_gradient, optimal_step, push_gradient};
-use crate::rules::{allocate, Rule};
 use crate::sample::{check, CheckedSample};
 use crate::selection::{select, select_rng};
-
-/// A staged gradient window of [`Rule::Optimal`] (its means and count), or
-/// `None` where there is nothing to commit.
-type Window<const N: usize, F> = Option<([F; N], u16)>;
 
 /// What [`SampleAllocator::update`] did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -43,7 +37,7 @@ pub enum Update {
 /// ```
 /// use misalloc::{Config, Rule, SampleAllocator, Update};
 /// // Two techniques on [0, 1]: p_1(x) = 1 and p_2(x) = 2x; integrand f(x) = x.
-/// let mut mis = SampleAllocator::<2>::new(Config::new(Rule::MEq).warmup(2))?;
+/// let mut mis = SampleAllocator::<2>::new(Config::new(Rule::MEq).with_warmup(misalloc::Warmup::new(2)?))?;
 /// for k in 0..64 {
 ///     let u = (k as f64 + 0.5) / 64.0;
 ///     let i = mis.select(u);
@@ -55,17 +49,13 @@ pub enum Update {
 /// assert!((est.value - 0.5).abs() < 4.0 * est.standard_error);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct SampleAllocator<const N: usize, F: Float = f64> {
     config: Config<N, F>,
     techniques: [TechniqueAccumulator<F>; N],
     mixture: Mixture<N, F>,
     one_sample: RunningMoments<F>,
-    /// Rule::Optimal's gradient terms since the last update and their count,
-    /// kept as two fields (not a struct) so no padding is wasted.
-    gradient: [F; N],
-    gradient_count: u16,
-    frozen: bool,
+    adapter: Adapter<N, F>,
 }
 
 impl<const N: usize, F: Float> SampleAllocator<N, F> {
@@ -73,9 +63,14 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     ///
     /// The float type is the configuration's: `SampleAllocator::<3>::new(..)`
     /// is `f64`, `SampleAllocator::<3, f32>::new(..)` is `f32`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidCost`] or [`Error::InvalidFloor`] for a configuration that
+    /// [`Config::validate`] refuses.
     pub fn new(config: Config<N, F>) -> Result<Self, Error> {
         config.validate()?;
-        Ok(Self::without_samples(config, Mixture::uniform(), false))
+        Ok(Self::without_samples(config, Mixture::equal(), false))
     }
 
     /// A state that has seen no sample, with the given configuration, `α` and
@@ -83,12 +78,10 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     fn without_samples(config: Config<N, F>, mixture: Mixture<N, F>, frozen: bool) -> Self {
         SampleAllocator {
             config,
-            techniques: [TechniqueAccumulator::empty(); N],
+            techniques: core::array::from_fn(|_| TechniqueAccumulator::new()),
             mixture,
-            one_sample: RunningMoments::empty(),
-            gradient: [F::ZERO; N],
-            gradient_count: 0,
-            frozen,
+            one_sample: RunningMoments::new(),
+            adapter: Adapter::new(frozen),
         }
     }
 
@@ -107,8 +100,9 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// assert_eq!(worker.fork().samples(), [0, 0]);
     /// # Ok::<(), misalloc::Error>(())
     /// ```
+    #[must_use]
     pub fn fork(&self) -> Self {
-        Self::without_samples(self.config, self.mixture, self.frozen)
+        Self::without_samples(self.config, self.mixture, self.adapter.is_frozen())
     }
 
     /// The configuration.
@@ -138,7 +132,7 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
 
     /// The number of samples each technique has learned from.
     pub fn samples(&self) -> [u64; N] {
-        self.techniques.map(|t| t.count())
+        self.techniques.each_ref().map(TechniqueAccumulator::count)
     }
 
     /// One-sample model: records a sample that technique `technique` drew from
@@ -146,40 +140,52 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// returns its balance-heuristic contribution `f(x) / q_α(x)` (paper eq. 27),
     /// which is also added to [`SampleAllocator::estimate`].
     ///
-    /// Errors, with nothing changed: [`Error::TechniqueOutOfRange`],
+    /// Negative `f` is valid. Time linear in `N`.
+    ///
+    /// # Errors
+    ///
+    /// With nothing changed: [`Error::TechniqueOutOfRange`],
     /// [`Error::NonFiniteValue`], [`Error::NonFinitePdf`], [`Error::NegativePdf`],
     /// [`Error::AllPdfsZero`], [`Error::ZeroPdf`] (own pdf zero),
-    /// [`Error::ZeroMixtureDensity`] and [`Error::Overflow`] (a ratio whose
-    /// square, or a running sum of squares, would overflow; this is where
-    /// subnormal pdfs end). Negative `f` is valid. Time linear in `N`.
+    /// [`Error::ZeroMixtureDensity`] (no technique with `α_k > 0` has
+    /// `p_k(x) > 0`) and [`Error::Overflow`] (a ratio whose square, or a
+    /// running sum of squares, would overflow; this is where subnormal pdfs
+    /// with an ordinary `f` end).
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<F, Error> {
         let sample = check(technique, f, pdfs)?;
         let learned = self.learned(&sample)?;
-        let (ratio, window) = if self.config.get_rule() == Rule::Optimal {
-            self.optimal_record(f, pdfs)?
-        } else {
-            (weighted_ratio(f, self.mixture.as_array(), pdfs)?, None)
-        };
+        let (ratio, adapter) = self
+            .adapter
+            .observe_recorded(self.config.strategy(), &self.mixture, f, pdfs)?;
         let one_sample = self.one_sample.pushed(ratio)?;
-        self.commit(learned);
+        self.commit(learned, adapter);
         self.one_sample = one_sample;
-        self.commit_window(window);
         Ok(ratio)
     }
 
     /// Learns from a sample without adding it to the one-sample estimate: for
-    /// samples evaluated by another estimator (a multi-sample batch, say). Same
-    /// errors as [`SampleAllocator::record`] except [`Error::ZeroMixtureDensity`].
+    /// samples evaluated by another estimator (a multi-sample batch, say).
+    ///
+    /// # Errors
+    ///
+    /// Those of [`SampleAllocator::record`] except [`Error::ZeroMixtureDensity`]
+    /// (and an `f/q_α` beyond the float range, which only the one-sample
+    /// estimate needs); nothing changes on error.
     pub fn learn(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
         let learned = self.learned(&check(technique, f, pdfs)?)?;
-        let window = self.windowed(f, pdfs);
-        self.commit(learned);
-        self.commit_window(window);
+        let adapter = self
+            .adapter
+            .observe_learned(self.config.strategy(), &self.mixture, f, pdfs);
+        self.commit(learned, adapter);
         Ok(())
     }
 
     /// Multi-sample model: learns from a sample and records it in `batch`, both
-    /// or neither (errors of [`Batch::record`]).
+    /// or neither.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`Batch::record`]; nothing changes on error, in `self` or in `batch`.
     pub fn record_batch(
         &mut self,
         batch: &mut Batch<N, F>,
@@ -190,9 +196,10 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         let sample = check(technique, f, pdfs)?;
         let learned = self.learned(&sample)?;
         let staged = batch.staged(&sample, f, pdfs)?;
-        let window = self.windowed(f, pdfs);
-        self.commit(learned);
-        self.commit_window(window);
+        let adapter = self
+            .adapter
+            .observe_learned(self.config.strategy(), &self.mixture, f, pdfs);
+        self.commit(learned, adapter);
         batch.commit(staged);
         Ok(())
     }
@@ -208,46 +215,14 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
         Ok((technique, current.pushed(sample.f_over_sum, sample.f_over_own)?))
     }
 
-    /// The gradient window of [`Rule::Optimal`] with a checked sample added;
-    /// `None` under every other rule (nothing to stage or copy on their hot
-    /// path), or where `q_α(x) = 0` or `f/q_α` is beyond the float range (the
-    /// sample then carries no usable gradient term; it is still learned from).
-    #[inline]
-    fn windowed(&self, f: F, pdfs: &[F; N]) -> Window<N, F> {
-        if self.config.get_rule() != Rule::Optimal {
-            return None;
-        }
-        self.gradient_window_with(f, pdfs)
-    }
-
-    /// `f/q_α` and the gradient window with the sample added, for `record`
-    /// under [`Rule::Optimal`]: one weighted sum serves both. Out of line, so
-    /// that the other rules' `record` carries none of its code.
-    #[inline(never)]
-    fn optimal_record(&self, f: F, pdfs: &[F; N]) -> Result<(F, Window<N, F>), Error> {
-        let density = weighted_density(f, self.mixture.as_array(), pdfs)?;
-        let window = push_gradient(&self.gradient, self.gradient_count, &density, pdfs);
-        Ok((density.ratio, Some(window)))
-    }
-
-    /// The window part of [`SampleAllocator::windowed`], out of line so that
-    /// the other rules' `learn` carries none of its code.
-    #[inline(never)]
-    fn gradient_window_with(&self, f: F, pdfs: &[F; N]) -> Window<N, F> {
-        let density = weighted_density(f, self.mixture.as_array(), pdfs).ok()?;
-        Some(push_gradient(&self.gradient, self.gradient_count, &density, pdfs))
-    }
-
-    fn commit_window(&mut self, window: Window<N, F>) {
-        if let Some((gradient, count)) = window {
-            self.gradient = gradient;
-            self.gradient_count = count;
-        }
-    }
-
-    fn commit(&mut self, (technique, accumulator): (usize, TechniqueAccumulator<F>)) {
+    /// Commits a learned accumulator and, where the strategy observed the
+    /// sample, the adapter with it.
+    fn commit(&mut self, (technique, accumulator): (usize, TechniqueAccumulator<F>), adapter: Option<Adapter<N, F>>) {
         if let Some(slot) = self.techniques.get_mut(technique) {
             *slot = accumulator;
+        }
+        if let Some(adapter) = adapter {
+            self.adapter = adapter;
         }
     }
 
@@ -255,56 +230,30 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// or without information (see [`Update`]); then `α` is kept. Time bounded
     /// by `N` (and [`crate::MEQ_EFFICIENT_ITERATIONS`]).
     pub fn update(&mut self) -> Update {
-        if self.frozen {
-            return Update::Frozen;
-        }
-        let warm = self.config.get_warmup();
-        let mut moments = [TechniqueMoments::<F>::default(); N];
-        for (m, t) in moments.iter_mut().zip(&self.techniques) {
-            match t.moments() {
-                Some(found) if t.count() >= warm => *m = found,
-                _ => return Update::WarmingUp,
-            }
-        }
-        let (costs, floor) = (self.config.get_costs(), self.config.get_floor());
-        let next = match self.config.get_rule() {
-            Rule::Optimal => {
-                if self.gradient_count == 0 {
-                    return Update::NoInformation;
-                }
-                // μ = Σ_i μ_i,eq, from every technique's own samples (unbiased
-                // under any α, unlike the window).
-                let mu = moments.iter().fold(F::ZERO, |s, m| s + m.mu_eq);
-                optimal_step(&self.mixture, &self.gradient, mu, costs, floor)
-            }
-            rule => allocate(rule, &moments, costs, floor),
-        };
-        match next {
-            Ok(mixture) => {
-                self.mixture = mixture;
-                (self.gradient, self.gradient_count) = ([F::ZERO; N], 0);
-                Update::Updated
-            }
-            // The configuration was validated and accumulated moments are finite
-            // and non-negative, so no other error can occur.
-            Err(_) => Update::NoInformation,
-        }
+        self.adapter.update(&self.config, &self.techniques, &mut self.mixture)
     }
 
     /// Stops adaptation: [`SampleAllocator::update`] keeps `α` until
     /// [`SampleAllocator::unfreeze`]. Learning and estimating go on.
     pub fn freeze(&mut self) {
-        self.frozen = true;
+        self.adapter.set_frozen(true);
     }
 
     /// Resumes adaptation.
     pub fn unfreeze(&mut self) {
-        self.frozen = false;
+        self.adapter.set_frozen(false);
     }
 
     /// Whether adaptation is frozen.
     pub const fn is_frozen(&self) -> bool {
-        self.frozen
+        self.adapter.is_frozen()
+    }
+
+    /// How `α` adapts: the frozen flag and the strategy's own state (the
+    /// gradient window of [`crate::Strategy::Optimal`]).
+    #[must_use]
+    pub const fn adapter(&self) -> &Adapter<N, F> {
+        &self.adapter
     }
 
     /// One-sample model: the technique for a uniform `u ∈ [0, 1)` ([`select`]).
@@ -325,13 +274,17 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
 
     /// Multi-sample model: counts for a cost budget from the current `α` and the
     /// configured costs ([`cost_budget`]).
+    ///
+    /// # Errors
+    ///
+    /// Those of [`cost_budget`].
     pub fn cost_budget(&self, budget: F) -> Result<[u32; N], Error> {
-        cost_budget(&self.mixture, self.config.get_costs(), budget)
+        cost_budget(&self.mixture, self.config.costs(), budget)
     }
 
     /// A batch planned for a sample budget: `Batch::new(self.sample_budget(..))`.
     pub fn plan_batch(&self, budget: u32, min_per_technique: u32) -> Batch<N, F> {
-        Batch::with_plan(self.sample_budget(budget, min_per_technique))
+        Batch::new(self.sample_budget(budget, min_per_technique))
     }
 
     /// The running one-sample estimate over every sample passed to
@@ -354,21 +307,23 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     /// thread's, say) into this one, as if they had been recorded here after
     /// this state's own. `α`, the configuration and the frozen flag stay this
     /// state's; call [`SampleAllocator::update`] afterwards. The gradient windows
-    /// of [`Rule::Optimal`] combine too, weighted by their counts, which is
+    /// of [`crate::Strategy::Optimal`] combine too, weighted by their counts, which is
     /// right when both states sampled with the same `α` (a
     /// [`SampleAllocator::fork`]). [`Error::Overflow`] leaves this state unchanged.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Overflow`] if a combined stream would overflow; this state is
+    /// left unchanged.
     pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
-        let mut techniques = self.techniques;
+        let mut techniques = self.techniques.clone();
         for (t, o) in techniques.iter_mut().zip(&other.techniques) {
             *t = t.merged(o)?;
         }
         let one_sample = self.one_sample.merged(&other.one_sample)?;
         self.techniques = techniques;
         self.one_sample = one_sample;
-        (self.gradient, self.gradient_count) = merge_gradient(
-            (self.gradient, self.gradient_count),
-            (other.gradient, other.gradient_count),
-        );
+        self.adapter.merge(&other.adapter);
         Ok(())
     }
 }

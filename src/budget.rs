@@ -37,7 +37,7 @@ use crate::rules::check_costs;
 /// assert_eq!(sample_budget(&m, 10, 0), [5, 3, 2]);
 /// assert_eq!(sample_budget(&m, 7, 0), [4, 2, 1]);
 /// assert_eq!(sample_budget(&m, 7, 2), [3, 2, 2]);
-/// let half = Mixture::<2, f32>::uniform();
+/// let half = Mixture::<2, f32>::equal();
 /// assert_eq!(sample_budget(&half, u32::MAX, 0), [2_147_483_648, 2_147_483_647]);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
@@ -155,11 +155,6 @@ fn largest_remainder<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N
 /// * a technique left below its quota could not take one more sample:
 ///   `Σ_k N_k c_k + c_i > C` (or its count is already `u32::MAX`).
 ///
-/// [`Error::InvalidBudget`] for a NaN, infinite or negative budget,
-/// [`Error::InvalidCost`] for a cost that is not finite and positive,
-/// [`Error::BudgetTooLarge`] exactly when some quota `α_i T` is at least
-/// `2^32`, so that its count cannot fit a `u32`.
-///
 /// Time is linear in `N` (with a 96-step long division per technique); no
 /// allocation, no panic; the stack holds three fixed-width integers at a time
 /// (416 bytes each for `f64`, 72 for `f32`).
@@ -171,6 +166,13 @@ fn largest_remainder<const N: usize, F: Float>(alpha: &[F; N], active: &[bool; N
 /// assert_eq!(counts, [25, 25]);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
+///
+/// # Errors
+///
+/// [`Error::InvalidBudget`] for a NaN, infinite or negative budget,
+/// [`Error::InvalidCost`] for a cost that is not finite and positive,
+/// [`Error::BudgetTooLarge`] exactly when some quota `α_i T` is at least
+/// `2^32`, so that its count cannot fit a `u32`.
 pub fn cost_budget<const N: usize, F: Float>(
     mixture: &Mixture<N, F>,
     costs: &[F; N],

@@ -83,10 +83,6 @@ pub enum Error {
     },
     /// An estimate to combine was NaN, infinite, or had no samples.
     InvalidEstimate,
-    /// The rule is not a function of moments alone ([`crate::Rule::Optimal`]):
-    /// it needs the gradient terms a [`crate::SampleAllocator`] gathers from
-    /// samples, or [`crate::optimal_step`].
-    RequiresSamples,
 }
 
 impl fmt::Display for Error {
@@ -124,7 +120,6 @@ impl fmt::Display for Error {
                 write!(f, "technique {technique} has no sample in the batch")
             }
             Error::InvalidEstimate => f.write_str("estimate is not finite or has no samples"),
-            Error::RequiresSamples => f.write_str("the rule needs samples, not moments alone"),
         }
     }
 }

@@ -37,6 +37,12 @@ impl<F: Float> Estimate<F> {
 /// assert_eq!(one_sample_balance(&m, 0, 3.0, &[1.0, 2.0])?, 2.0);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
+///
+/// # Errors
+///
+/// Those of [`crate::SampleAllocator::record`]: a sample that fails the
+/// checks, [`Error::ZeroMixtureDensity`] when `q_α(x) = 0`, [`Error::Overflow`]
+/// when `f/q_α` exceeds [`Float::MAX_ABS`].
 pub fn one_sample_balance<const N: usize, F: Float>(
     mixture: &crate::Mixture<N, F>,
     technique: usize,
@@ -65,35 +71,28 @@ pub fn one_sample_balance<const N: usize, F: Float>(
 /// ```
 /// use misalloc::Batch;
 /// // Two techniques on [0, 1]: p_1 = 1, p_2 = 2x; f(x) = x.
-/// let mut batch = Batch::new([1, 1]);
+/// let mut batch = Batch::<2>::new([1, 1]);
 /// batch.record(0, 0.5, &[1.0, 1.0])?;
 /// batch.record(1, 0.25, &[1.0, 0.5])?;
 /// let est = batch.balance()?;
 /// assert!((est.value - (0.5 / 2.0 + 0.25 / 1.5)).abs() < 1e-15);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Batch<const N: usize, F: Float = f64> {
     planned: [u32; N],
     balance: [RunningMoments<F>; N],
     equal_weights: [RunningMoments<F>; N],
 }
 
-impl<const N: usize> Batch<N> {
-    /// An empty `f64` batch that plans `counts[i]` samples of technique `i`
-    /// ([`Batch::with_plan`] for any float type).
-    pub fn new(counts: [u32; N]) -> Self {
-        Self::with_plan(counts)
-    }
-}
-
 impl<const N: usize, F: Float> Batch<N, F> {
     /// An empty batch that plans `counts[i]` samples of technique `i`.
-    pub fn with_plan(counts: [u32; N]) -> Self {
+    #[must_use]
+    pub fn new(counts: [u32; N]) -> Self {
         Batch {
             planned: counts,
-            balance: [RunningMoments::empty(); N],
-            equal_weights: [RunningMoments::empty(); N],
+            balance: core::array::from_fn(|_| RunningMoments::new()),
+            equal_weights: core::array::from_fn(|_| RunningMoments::new()),
         }
     }
 
@@ -119,6 +118,12 @@ impl<const N: usize, F: Float> Batch<N, F> {
     ///
     /// Bad input gets the errors of [`crate::SampleAllocator::record`], a sample
     /// beyond the plan [`Error::BatchFull`]; on error nothing changes.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`crate::SampleAllocator::record`] for the sample (but
+    /// `ZeroMixtureDensity`, which a batch cannot meet), [`Error::BatchFull`] for a
+    /// sample beyond the plan; nothing changes on error.
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
         let staged = self.staged(&check(technique, f, pdfs)?, f, pdfs)?;
         self.commit(staged);
@@ -161,6 +166,11 @@ impl<const N: usize, F: Float> Batch<N, F> {
 
     /// The multi-sample balance heuristic estimate (eq. 12) of a complete batch,
     /// [`Error::BatchIncomplete`] otherwise.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::BatchIncomplete`] before every planned sample is recorded;
+    /// [`Error::Overflow`] if the sum of the strata overflows.
     pub fn balance(&self) -> Result<Estimate<F>, Error> {
         if !self.is_complete() {
             return Err(Error::BatchIncomplete);
@@ -170,6 +180,12 @@ impl<const N: usize, F: Float> Batch<N, F> {
 
     /// The equal-weight estimate (eq. 19) from the samples recorded so far;
     /// [`Error::MissingTechnique`] if a technique has none.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::MissingTechnique`] for a technique without samples,
+    /// [`Error::InvalidEstimate`] for an empty plan, [`Error::Overflow`] if the sum
+    /// of the strata overflows.
     pub fn equal_weights(&self) -> Result<Estimate<F>, Error> {
         if let Some(technique) = self.equal_weights.iter().position(|e| e.count() == 0) {
             return Err(Error::MissingTechnique { technique });
@@ -179,7 +195,7 @@ impl<const N: usize, F: Float> Batch<N, F> {
 }
 
 /// One technique's two batch streams with a sample added, not yet committed.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub(crate) struct StagedSample<F: Float> {
     technique: usize,
     balance: RunningMoments<F>,
@@ -228,7 +244,7 @@ fn stratified<const N: usize, F: Float>(strata: &[RunningMoments<F>; N]) -> Resu
 /// assert_eq!(est.samples, 400);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct RunningEstimate<F = f64> {
     samples: u64,
     weighted_sum: F,
@@ -236,16 +252,10 @@ pub struct RunningEstimate<F = f64> {
     batches: u64,
 }
 
-impl RunningEstimate {
-    /// No `f64` batch yet ([`RunningEstimate::empty`] for any float type).
-    pub const fn new() -> Self {
-        Self::empty()
-    }
-}
-
 impl<F: Float> RunningEstimate<F> {
     /// No batch yet.
-    pub const fn empty() -> Self {
+    #[must_use]
+    pub const fn new() -> Self {
         RunningEstimate {
             samples: 0,
             weighted_sum: F::ZERO,
@@ -259,9 +269,13 @@ impl<F: Float> RunningEstimate<F> {
         self.batches
     }
 
-    /// Adds one batch estimate. [`Error::InvalidEstimate`] for a non-finite
-    /// value, a NaN or negative standard error, or no samples; [`Error::Overflow`]
-    /// if a running sum would overflow. On error nothing changes.
+    /// Adds one batch estimate.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidEstimate`] for a non-finite value, a NaN or negative
+    /// standard error, or no samples; [`Error::Overflow`] if a running sum
+    /// would overflow. On error nothing changes.
     pub fn add(&mut self, estimate: &Estimate<F>) -> Result<(), Error> {
         if !(estimate.value.is_finite() && estimate.standard_error >= F::ZERO && estimate.samples > 0) {
             return Err(Error::InvalidEstimate);
@@ -282,6 +296,9 @@ impl<F: Float> RunningEstimate<F> {
     }
 
     /// Combines another running estimate (of another worker, say) into this one.
+    ///
+    /// # Errors
+    ///
     /// [`Error::Overflow`] if a running sum would overflow; nothing changes then.
     pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
         let weighted_sum = self.weighted_sum + other.weighted_sum;

@@ -88,12 +88,16 @@ pub trait Float:
     fn settle(mean: Self, sum_sq_dev: Self, carry: Self::Carry) -> (Self, Self);
 
     /// The correctly rounded square root ([`libm::sqrt`], [`libm::sqrtf`]).
+    #[must_use]
     fn sqrt(self) -> Self;
     /// The largest integer not above `self` ([`libm::floor`], [`libm::floorf`]).
+    #[must_use]
     fn floor(self) -> Self;
     /// The magnitude.
+    #[must_use]
     fn abs(self) -> Self;
     /// The larger of two values; a NaN argument loses.
+    #[must_use]
     fn max(self, other: Self) -> Self;
     /// Neither infinite nor NaN.
     fn is_finite(self) -> bool;
@@ -116,6 +120,7 @@ pub trait Float:
     /// `self · 2^exponent`, exact unless the result overflows or is subnormal
     /// ([`libm::scalbn`], [`libm::scalbnf`]).
     #[doc(hidden)]
+    #[must_use]
     fn scale_by_power_of_two(self, exponent: i32) -> Self;
     /// The binary exponent `⌊log2 |self|⌋` of a finite non-zero value, subnormals
     /// included ([`libm::ilogb`], [`libm::ilogbf`]).

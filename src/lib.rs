@@ -38,7 +38,7 @@
 //! use rand_core::SeedableRng;
 //!
 //! let mut rng = XorShiftRng::seed_from_u64(7);
-//! let mut mis = SampleAllocator::<2>::new(Config::new(Rule::MEq).floor(0.05))?;
+//! let mut mis = SampleAllocator::<2>::new(Config::new(Rule::MEq).with_floor(0.05))?;
 //! for step in 1..=4096 {
 //!     let i = mis.select_rng(&mut rng);
 //!     let u = misalloc::unit_interval(rng.next_u64());
@@ -64,7 +64,10 @@
     clippy::unreachable,
     clippy::todo,
     clippy::unimplemented,
-    clippy::arithmetic_side_effects
+    clippy::arithmetic_side_effects,
+    clippy::missing_errors_doc,
+    clippy::must_use_candidate,
+    clippy::return_self_not_must_use
 )]
 
 #[cfg(doctest)]
@@ -72,6 +75,7 @@
 struct ReadmeDoctests;
 
 mod accumulator;
+mod adapter;
 mod allocator;
 mod budget;
 mod config;
@@ -89,11 +93,13 @@ mod rules;
 mod sample;
 mod selection;
 mod sequence;
+mod strategy;
 
 pub use accumulator::{RunningMoments, TechniqueAccumulator, MAX_ABS};
+pub use adapter::Adapter;
 pub use allocator::{SampleAllocator, Update};
 pub use budget::{cost_budget, sample_budget, spent};
-pub use config::{Config, DEFAULT_FLOOR_MASS, DEFAULT_WARMUP};
+pub use config::{Config, Warmup, DEFAULT_FLOOR_MASS};
 pub use error::Error;
 pub use estimators::{one_sample_balance, Batch, Estimate, RunningEstimate};
 pub use float::Float;
@@ -103,3 +109,4 @@ pub use optimal::{optimal_step, OPTIMAL_RATIO_CLIP};
 pub use rules::{allocate, Rule, MEQ_EFFICIENT_ITERATIONS};
 pub use selection::{select, select_rng, unit_interval};
 pub use sequence::TechniqueSequence;
+pub use strategy::Strategy;

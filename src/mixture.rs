@@ -23,18 +23,12 @@ pub struct Mixture<const N: usize, F: Float = f64> {
     alpha: [F; N],
 }
 
-impl<const N: usize> Mixture<N> {
-    /// Equal `f64` weights `1/N` ([`Mixture::uniform`] for any float type).
-    pub fn equal() -> Self {
-        Self::uniform()
-    }
-}
-
 impl<const N: usize, F: Float> Mixture<N, F> {
     const NONEMPTY: () = assert!(N > 0, "a mixture needs at least one technique");
 
     /// Equal weights `1/N`.
-    pub fn uniform() -> Self {
+    #[must_use]
+    pub fn equal() -> Self {
         let () = Self::NONEMPTY;
         Mixture {
             alpha: [F::ONE / F::from_usize(N); N],
@@ -45,6 +39,11 @@ impl<const N: usize, F: Float> Mixture<N, F> {
     ///
     /// Weights are first divided by their maximum, so that no sum overflows
     /// however large they are.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidMixture`] for a NaN, infinite or negative weight, or all
+    /// weights zero.
     pub fn from_weights(weights: [F; N]) -> Result<Self, Error> {
         let () = Self::NONEMPTY;
         if weights.iter().any(|w| !(w.is_finite() && *w >= F::ZERO)) {
@@ -69,8 +68,13 @@ impl<const N: usize, F: Float> Mixture<N, F> {
     }
 
     /// The defensive mixture `α_min + (1 − N α_min) · α`: every weight is at
-    /// least `floor`. [`Error::InvalidFloor`] unless `0 ≤ floor` and `N · floor ≤ 1`
-    /// (checked as `floor ≤ 1/N` too, so that `1/N` is never below the floor).
+    /// least `floor`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidFloor`] unless `0 ≤ floor` and `N · floor ≤ 1` (for
+    /// `f64` checked as `floor ≤ 1/N` too, so that `1/N` is never below the
+    /// floor; for `f32` exactly).
     pub fn with_floor(&self, floor: F) -> Result<Self, Error> {
         let spare = spare_mass::<N, F>(floor)?;
         Ok(self.floored(floor, spare))

@@ -1,4 +1,4 @@
-//! [`crate::Rule::Optimal`]: the one-sample mixture of minimum variance (or of
+//! [`crate::Strategy::Optimal`]: the one-sample mixture of minimum variance (or of
 //! minimum cost × variance), approached online by multiplicative steps.
 //!
 //! The mathematics, and what is proven and what is heuristic:
@@ -15,7 +15,7 @@ use crate::rules::checked_floor_and_costs;
 /// weight by at most a factor of 16 before normalisation.
 pub const OPTIMAL_RATIO_CLIP: f64 = 4.0;
 
-/// One step of [`crate::Rule::Optimal`] from the mixture `current`, given the
+/// One step of [`crate::Strategy::Optimal`] from the mixture `current`, given the
 /// gradient terms `gradient[i]` `= Ĝ_i`, an estimate of `∫ f² p_i / q²` at
 /// `current` (a mean, not a sum), the estimate `mu` of `μ = ∫ f`, the costs and
 /// the floor. With equal costs it steps towards the minimum of the one-sample
@@ -24,10 +24,7 @@ pub const OPTIMAL_RATIO_CLIP: f64 = 4.0;
 /// The step, its justification and which parts of it are heuristic:
 /// [mathematics §7](crate::mathematics).
 ///
-/// Errors: [`Error::InvalidFloor`], [`Error::InvalidCost`] as for
-/// [`crate::allocate`]; [`Error::InvalidMoments`] for a NaN, negative or
-/// infinite `gradient[i]` or a non-finite `mu`; [`Error::NoInformation`] when
-/// every gradient term is zero. Pure and deterministic; time linear in `N`.
+/// Pure and deterministic; time linear in `N`.
 ///
 /// ```
 /// use misalloc::{optimal_step, Mixture};
@@ -56,6 +53,13 @@ pub const OPTIMAL_RATIO_CLIP: f64 = 4.0;
 /// assert!(variance < 0.005 && alpha.as_array()[1] > 0.9);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
+///
+/// # Errors
+///
+/// [`Error::InvalidFloor`], [`Error::InvalidCost`] as for
+/// [`crate::allocate`]; [`Error::InvalidMoments`] for a NaN, negative or
+/// infinite `gradient[i]` or a non-finite `mu`; [`Error::NoInformation`] when
+/// every gradient term is zero.
 pub fn optimal_step<const N: usize, F: Float>(
     current: &Mixture<N, F>,
     gradient: &[F; N],

@@ -20,7 +20,8 @@ use crate::moments::TechniqueMoments;
 /// * Every cost-aware form (`σ/√c`, `M/√c`, `1/(c v)`, `1/(c m²)`) is a heuristic.
 ///   The paper's Theorem 4 (`M/√c` beats equal counts in efficiency) does not
 ///   hold in general.
-/// * None of the rules is the optimum mixture.
+/// * None of the rules is the optimum mixture ([`crate::Strategy::Optimal`] steps
+///   towards it).
 /// * [`Rule::InverseVariance`] assumes every technique is unbiased (covers the
 ///   support of `f`); [`Rule::SigmaEq`] and [`Rule::MEq`] do not.
 /// * [`Rule::InverseSecondMoment`] is defined for biased techniques (it never
@@ -52,46 +53,18 @@ pub enum Rule {
     /// `V = Σ M²_k,eq / α_k − μ²` and `μ = Σ μ_k,eq`, iterated from [`Rule::MEq`]
     /// at most [`MEQ_EFFICIENT_ITERATIONS`] times. A heuristic for efficiency.
     MEqEfficient,
-    /// The minimum-variance one-sample mixture (with costs: minimum
-    /// `(Σ α_i c_i) · V1`), approached by one multiplicative step per update
-    /// from gradient terms the state gathers from its samples
-    /// ([`crate::optimal_step`]). Not a function of [`TechniqueMoments`]:
-    /// [`allocate`] refuses it with [`Error::RequiresSamples`]. Heuristic
-    /// steps towards a proven optimum; see [`crate::optimal_step`].
-    Optimal,
 }
 
 impl Rule {
     /// Every rule, in declaration order.
-    pub const ALL: [Rule; 7] = [
+    pub const ALL: [Rule; 6] = [
         Rule::Equal,
         Rule::InverseVariance,
         Rule::SigmaEq,
         Rule::MEq,
         Rule::InverseSecondMoment,
         Rule::MEqEfficient,
-        Rule::Optimal,
     ];
-
-    /// The rules that are functions of [`TechniqueMoments`] and costs alone,
-    /// which [`allocate`] computes: every rule but [`Rule::Optimal`]
-    /// ([`Rule::ALL`] without its last entry).
-    // Evaluated at compile time, so an index out of range is a build error,
-    // never a runtime panic.
-    #[allow(clippy::indexing_slicing)]
-    pub const MOMENT_RULES: [Rule; 6] = {
-        assert!(
-            matches!(Rule::ALL[6], Rule::Optimal),
-            "Optimal must stay last in Rule::ALL"
-        );
-        let mut rules = [Rule::Equal; 6];
-        let mut k = 0;
-        while k < rules.len() {
-            rules[k] = Rule::ALL[k];
-            k += 1;
-        }
-        rules
-    };
 }
 
 /// The iteration cap of [`Rule::MEqEfficient`]. On reference Example 1 ([mathematics §6](crate::mathematics)) the iteration
@@ -100,8 +73,6 @@ pub const MEQ_EFFICIENT_ITERATIONS: usize = 64;
 
 /// The mixture a rule assigns to exact or estimated moments, with the defensive
 /// floor applied: `α = floor + (1 − N·floor) · ŵ`, `ŵ = w / Σ w`.
-///
-/// [`Rule::Optimal`] is not a function of moments: [`Error::RequiresSamples`].
 ///
 /// Degenerate cases are defined: an infinite weight (a zero-variance technique
 /// under [`Rule::InverseVariance`], say) takes all the mass above the floor,
@@ -123,6 +94,12 @@ pub const MEQ_EFFICIENT_ITERATIONS: usize = 64;
 /// assert_eq!(alpha.as_array(), &[0.25, 0.75]);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
+///
+/// # Errors
+///
+/// [`Error::InvalidFloor`], then [`Error::InvalidCost`], then
+/// [`Error::InvalidMoments`] for the first technique with a moment the rule
+/// cannot use, then [`Error::NoInformation`] when every weight is zero.
 pub fn allocate<const N: usize, F: Float>(
     rule: Rule,
     moments: &[TechniqueMoments<F>; N],
@@ -133,7 +110,6 @@ pub fn allocate<const N: usize, F: Float>(
     let costs = &costs;
     let weights = match rule {
         Rule::MEqEfficient => meq_efficient(moments, costs)?,
-        Rule::Optimal => return Err(Error::RequiresSamples),
         _ => {
             let mut weights = [F::ZERO; N];
             for (technique, (w, (m, &c))) in weights.iter_mut().zip(moments.iter().zip(costs)).enumerate() {
@@ -196,7 +172,6 @@ fn raw_weight<F: Float>(rule: Rule, m: &TechniqueMoments<F>, cost: F) -> Option<
         Rule::SigmaEq => non_negative(m.sigma_eq)? / cost.sqrt(),
         Rule::MEq | Rule::MEqEfficient => non_negative(m.m_eq)? / cost.sqrt(),
         Rule::InverseSecondMoment => reciprocal(cost, non_negative(m.second_moment)?),
-        Rule::Optimal => return None,
     })
 }
 

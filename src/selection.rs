@@ -44,6 +44,7 @@ pub fn select_rng<const N: usize, F: Float, R: rand_core::Rng + ?Sized>(mixture:
 }
 
 /// `u ∈ [0, 1)` from the top 53 bits of `bits`: exactly `(bits >> 11) / 2^53`.
+#[must_use]
 pub fn unit_interval(bits: u64) -> f64 {
     <f64 as Float>::unit_interval(bits)
 }

@@ -36,7 +36,7 @@ use crate::mixture::Mixture;
 /// assert_eq!(first, [0, 0, 1, 0, 0, 1]);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct TechniqueSequence<const N: usize, F: Float = f64> {
     mixture: Mixture<N, F>,
     counts: [u64; N],

@@ -38,7 +38,12 @@ fn assert_same_state<const N: usize>(before: &SampleAllocator<N>, after: &Sample
 /// A state that has learned from 60 samples of SPEC Example 1 and updated
 /// once, so α is not the initial equal mixture and nothing is trivially zero.
 fn warmed() -> SampleAllocator<3> {
-    let mut mis = SampleAllocator::new(Config::new(Rule::MEq).costs(spec::COSTS).warmup(4)).unwrap();
+    let mut mis = SampleAllocator::new(
+        Config::new(Rule::MEq)
+            .with_costs(spec::COSTS)
+            .with_warmup(misalloc::Warmup::new(4).unwrap()),
+    )
+    .unwrap();
     for k in 0..60 {
         let t = k % 3;
         let x = spec::sample(t, (k as f64 + 0.5) / 60.0);
@@ -64,14 +69,14 @@ fn half_batch() -> Batch<3> {
 /// `Batch::record`, `one_sample_balance`), and none of them changes anything.
 fn assert_rejected(technique: usize, f: f64, pdfs: [f64; 3], expected: Error) {
     let mut mis = warmed();
-    let before = mis;
+    let before = mis.clone();
     assert_eq!(mis.record(technique, f, &pdfs), Err(expected), "record");
     assert_same_state(&before, &mis, "record");
     assert_eq!(mis.learn(technique, f, &pdfs), Err(expected), "learn");
     assert_same_state(&before, &mis, "learn");
 
     let mut batch = half_batch();
-    let batch_before = batch;
+    let batch_before = batch.clone();
     assert_eq!(
         mis.record_batch(&mut batch, technique, f, &pdfs),
         Err(expected),
@@ -247,7 +252,7 @@ fn running_sum_of_squares_overflow_is_overflow() {
     let big = 0.9 * MAX_ABS;
     let mut refused = None;
     for k in 0..1000 {
-        let before = mis;
+        let before = mis.clone();
         let f = if k % 2 == 0 { big } else { -big };
         match mis.record(0, f, &[1.0]) {
             Ok(c) => assert!(c.is_finite()),
@@ -267,7 +272,12 @@ fn running_sum_of_squares_overflow_is_overflow() {
 #[test]
 fn sample_of_a_technique_with_zero_weight_is_zero_mixture_density() {
     // Floor 0 and technique 2 only ever sees f = 0: M_eq,2 = 0, so α_2 = 0.
-    let mut mis = SampleAllocator::<3>::new(Config::new(Rule::MEq).floor(0.0).warmup(2)).unwrap();
+    let mut mis = SampleAllocator::<3>::new(
+        Config::new(Rule::MEq)
+            .with_floor(0.0)
+            .with_warmup(misalloc::Warmup::new(2).unwrap()),
+    )
+    .unwrap();
     for k in 0..6 {
         let x = 1.0 + k as f64 / 8.0;
         mis.record(k % 2, x, &[1.0, x, 0.0]).unwrap();
@@ -275,7 +285,7 @@ fn sample_of_a_technique_with_zero_weight_is_zero_mixture_density() {
     }
     assert_eq!(mis.update(), Update::Updated);
     assert_eq!(mis.alpha()[2], 0.0);
-    let before = mis;
+    let before = mis.clone();
     assert_eq!(mis.record(2, 1.0, &[0.0, 0.0, 1.0]), Err(Error::ZeroMixtureDensity));
     assert_same_state(&before, &mis, "record");
     assert_eq!(
@@ -298,7 +308,8 @@ fn negative_f_is_accepted() {
     batch.record(2, -f, &p).unwrap();
     // A stream of negative values gives the same α as its mirror image.
     let run = |sign: f64| {
-        let mut s = SampleAllocator::<3>::new(Config::new(Rule::MEq).warmup(2)).unwrap();
+        let mut s =
+            SampleAllocator::<3>::new(Config::new(Rule::MEq).with_warmup(misalloc::Warmup::new(2).unwrap())).unwrap();
         for k in 0..30 {
             let x = spec::sample(k % 3, (k as f64 + 0.5) / 30.0);
             s.record(k % 3, sign * Example::Two.f(x), &spec::pdfs(x)).unwrap();
@@ -319,7 +330,7 @@ fn negative_f_is_accepted() {
 #[test]
 fn invalid_costs_are_invalid_cost() {
     for bad in [0.0, -0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        let config = Config::<3>::new(Rule::MEq).costs([1.0, bad, 2.0]);
+        let config = Config::<3>::new(Rule::MEq).with_costs([1.0, bad, 2.0]);
         assert_eq!(config.validate(), Err(Error::InvalidCost { technique: 1 }), "{bad}");
         assert_eq!(
             SampleAllocator::new(config).err(),
@@ -337,7 +348,7 @@ fn invalid_costs_are_invalid_cost() {
         );
     }
     // Costs are checked before the floor.
-    let both = Config::<2>::new(Rule::MEq).costs([1.0, -1.0]).floor(f64::NAN);
+    let both = Config::<2>::new(Rule::MEq).with_costs([1.0, -1.0]).with_floor(f64::NAN);
     assert_eq!(both.validate(), Err(Error::InvalidCost { technique: 1 }));
 }
 
@@ -356,7 +367,7 @@ fn invalid_floors_are_invalid_floor() {
         1.0,
         above_a_third,
     ] {
-        let config = Config::<3>::new(Rule::SigmaEq).floor(bad);
+        let config = Config::<3>::new(Rule::SigmaEq).with_floor(bad);
         assert_eq!(config.validate(), Err(Error::InvalidFloor), "{bad}");
         assert_eq!(SampleAllocator::new(config).err(), Some(Error::InvalidFloor));
         let m = Example::One.technique_moments();
@@ -365,7 +376,7 @@ fn invalid_floors_are_invalid_floor() {
     }
     // The boundary N · floor = 1 is valid (every technique exactly on the floor), as is -0.0.
     for good in [1.0 / 3.0, 0.0, -0.0] {
-        assert_eq!(Config::<3>::new(Rule::SigmaEq).floor(good).validate(), Ok(()));
+        assert_eq!(Config::<3>::new(Rule::SigmaEq).with_floor(good).validate(), Ok(()));
     }
     let on_floor = allocate(Rule::MEq, &Example::One.technique_moments(), &[1.0; 3], 1.0 / 3.0).unwrap();
     assert_eq!(on_floor.as_array(), &[1.0 / 3.0; 3]);
@@ -373,13 +384,29 @@ fn invalid_floors_are_invalid_floor() {
 
 #[test]
 fn warmup_out_of_range_is_invalid_warmup() {
+    // A warm-up is a type: an out-of-range count never reaches a configuration.
     for bad in [0, 1, 65_536, u64::MAX] {
-        let config = Config::<3>::new(Rule::MEq).warmup(bad);
-        assert_eq!(config.validate(), Err(Error::InvalidWarmup));
-        assert_eq!(SampleAllocator::new(config).err(), Some(Error::InvalidWarmup));
+        assert_eq!(misalloc::Warmup::try_from(bad), Err(Error::InvalidWarmup), "{bad}");
     }
-    assert_eq!(Config::<3>::new(Rule::MEq).warmup(2).validate(), Ok(()));
-    assert_eq!(Config::<3>::new(Rule::MEq).warmup(65_535).validate(), Ok(()));
+    for bad in [0, 1] {
+        assert_eq!(misalloc::Warmup::new(bad), Err(Error::InvalidWarmup));
+    }
+    assert_eq!(
+        misalloc::Warmup::try_from(65_535).map(misalloc::Warmup::samples),
+        Ok(65_535)
+    );
+    assert_eq!(
+        Config::<3>::new(Rule::MEq)
+            .with_warmup(misalloc::Warmup::new(2).unwrap())
+            .validate(),
+        Ok(())
+    );
+    assert_eq!(
+        Config::<3>::new(Rule::MEq)
+            .with_warmup(misalloc::Warmup::new(65_535).unwrap())
+            .validate(),
+        Ok(())
+    );
 }
 
 #[test]
@@ -485,12 +512,12 @@ fn sample_beyond_the_plan_is_batch_full() {
     let (f, p) = point();
     let mut batch = Batch::new([1, 0, 2]);
     batch.record(0, f, &p).unwrap();
-    let before = batch;
+    let before = batch.clone();
     assert_eq!(batch.record(0, f, &p), Err(Error::BatchFull { technique: 0 }));
     assert_eq!(batch.record(1, f, &p), Err(Error::BatchFull { technique: 1 }));
     assert_same(&before, &batch, "Batch::record");
     let mut mis = warmed();
-    let mis_before = mis;
+    let mis_before = mis.clone();
     assert_eq!(
         mis.record_batch(&mut batch, 1, f, &p),
         Err(Error::BatchFull { technique: 1 })
@@ -528,7 +555,7 @@ fn invalid_estimates_are_invalid_estimate() {
         samples: 10,
     })
     .unwrap();
-    let before = run;
+    let before = run.clone();
     let ok = Estimate {
         value: 2.0,
         standard_error: 0.2,
@@ -571,7 +598,7 @@ fn running_estimate_overflow_is_overflow() {
     };
     let mut run = RunningEstimate::new();
     run.add(&base).unwrap();
-    let before = run;
+    let before = run.clone();
     for bad in [
         // n · value overflows.
         Estimate { value: 1e308, ..base },
@@ -595,11 +622,11 @@ fn running_estimate_overflow_is_overflow() {
         standard_error: 1e154,
         samples: 1,
     };
-    let (mut a, mut b) = (RunningEstimate::new(), RunningEstimate::new());
+    let (mut a, mut b) = (RunningEstimate::<f64>::new(), RunningEstimate::<f64>::new());
     a.add(&huge).unwrap();
     b.add(&huge).unwrap();
     assert!(a.estimate().unwrap().standard_error.is_finite());
-    let a_before = a;
+    let a_before = a.clone();
     assert_eq!(a.merge(&b), Err(Error::Overflow));
     assert_same(&a_before, &a, "RunningEstimate::merge");
 }
@@ -608,7 +635,7 @@ fn running_estimate_overflow_is_overflow() {
 fn running_moments_refuse_non_finite_and_huge_values() {
     let mut acc = RunningMoments::new();
     acc.push(1.0).unwrap();
-    let before = acc;
+    let before = acc.clone();
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         assert_eq!(acc.push(bad), Err(Error::NonFiniteValue));
         assert_same(&before, &acc, "push");
@@ -623,7 +650,7 @@ fn running_moments_refuse_non_finite_and_huge_values() {
         a.push(MAX_ABS).unwrap();
         b.push(-MAX_ABS).unwrap();
     }
-    let a_before = a;
+    let a_before = a.clone();
     assert_eq!(a.merge(&b), Err(Error::Overflow));
     assert_same(&a_before, &a, "merge");
 }
@@ -641,7 +668,7 @@ fn merge_that_overflows_is_overflow() {
         a.record(0, MAX_ABS, &[1.0, 1.0]).unwrap();
         b.record(0, -MAX_ABS, &[1.0, 1.0]).unwrap();
     }
-    let before = a;
+    let before = a.clone();
     assert_eq!(a.merge(&b), Err(Error::Overflow));
     assert_same_state(&before, &a, "merge");
 }
@@ -653,7 +680,8 @@ fn merge_that_overflows_is_overflow() {
 #[test]
 fn warmup_keeps_equal_alpha_until_every_technique_has_k_samples() {
     let k = 5;
-    let mut mis = SampleAllocator::<3>::new(Config::new(Rule::MEq).warmup(k)).unwrap();
+    let mut mis =
+        SampleAllocator::<3>::new(Config::new(Rule::MEq).with_warmup(misalloc::Warmup::try_from(k).unwrap())).unwrap();
     let equal = Mixture::<3>::equal().as_array().map(f64::to_bits);
     let mut draw = 0;
     let mut feed = |mis: &mut SampleAllocator<3>, t: usize| {
@@ -679,7 +707,12 @@ fn warmup_keeps_equal_alpha_until_every_technique_has_k_samples() {
 /// Records samples whose ratio `G = f/p_t` is constant for the techniques in
 /// `constant` and varies for the others.
 fn zero_variance_state(rule: Rule, constant: &[usize], floor: f64) -> SampleAllocator<3> {
-    let mut mis = SampleAllocator::<3>::new(Config::new(rule).floor(floor).warmup(2)).unwrap();
+    let mut mis = SampleAllocator::<3>::new(
+        Config::new(rule)
+            .with_floor(floor)
+            .with_warmup(misalloc::Warmup::new(2).unwrap()),
+    )
+    .unwrap();
     for k in 0..8 {
         // Powers of two, so 3·p/p is exactly 3.
         let p = 2f64.powi(k % 4 - 2);
@@ -726,12 +759,13 @@ fn zero_variance_technique_takes_all_mass_above_the_floor() {
 fn all_weights_zero_keeps_alpha() {
     // f ≡ 0 so far: M_eq = σ_eq = 0 for every technique.
     for rule in [Rule::MEq, Rule::SigmaEq, Rule::MEqEfficient] {
-        let mut mis = SampleAllocator::<3>::new(Config::new(rule).warmup(2)).unwrap();
+        let mut mis =
+            SampleAllocator::<3>::new(Config::new(rule).with_warmup(misalloc::Warmup::new(2).unwrap())).unwrap();
         for k in 0..9 {
             let x = spec::sample(k % 3, (k as f64 + 0.5) / 9.0);
             mis.record(k % 3, 0.0, &spec::pdfs(x)).unwrap();
         }
-        let before = mis;
+        let before = mis.clone();
         assert_eq!(mis.update(), Update::NoInformation, "{rule:?}");
         assert_same_state(&before, &mis, "update with no information");
         let m = [
@@ -743,11 +777,12 @@ fn all_weights_zero_keeps_alpha() {
     }
     // SigmaEq has no information either when each technique's f/S is constant.
     let mut informative = zero_variance_state(Rule::SigmaEq, &[], 0.0);
-    let mut mis = SampleAllocator::<3>::new(Config::new(Rule::SigmaEq).warmup(2)).unwrap();
+    let mut mis =
+        SampleAllocator::<3>::new(Config::new(Rule::SigmaEq).with_warmup(misalloc::Warmup::new(2).unwrap())).unwrap();
     for k in 0..6 {
         mis.record(k % 3, 2.0, &[1.0; 3]).unwrap();
     }
-    let before = mis;
+    let before = mis.clone();
     assert_eq!(mis.update(), Update::NoInformation);
     assert_same_state(&before, &mis, "SigmaEq with σ_eq = 0");
     // With information, the same rule moves α.
@@ -759,7 +794,12 @@ fn zero_integrand_under_inverse_rules_is_an_infinite_weight_for_all() {
     // Under 1/v and 1/m², f ≡ 0 gives v = m² = 0, i.e. every weight +∞ (the
     // zero-variance case): the mass above the floor is shared equally.
     for rule in [Rule::InverseVariance, Rule::InverseSecondMoment] {
-        let mut mis = SampleAllocator::<3>::new(Config::new(rule).costs(spec::COSTS).warmup(2)).unwrap();
+        let mut mis = SampleAllocator::<3>::new(
+            Config::new(rule)
+                .with_costs(spec::COSTS)
+                .with_warmup(misalloc::Warmup::new(2).unwrap()),
+        )
+        .unwrap();
         for k in 0..6 {
             mis.record(k % 3, 0.0, &[1.0; 3]).unwrap();
         }
@@ -782,7 +822,7 @@ fn inverse_rules_favour_a_technique_that_misses_the_support_of_f() {
     use rand_core::{Rng, SeedableRng};
     let floor = 0.05;
     let run = |rule: Rule| {
-        let mut mis = SampleAllocator::<2>::new(Config::new(rule).floor(floor)).unwrap();
+        let mut mis = SampleAllocator::<2>::new(Config::new(rule).with_floor(floor)).unwrap();
         let mut rng = rand_xorshift::XorShiftRng::seed_from_u64(11);
         for step in 1..=4096 {
             let i = mis.select_rng(&mut rng);
@@ -814,7 +854,7 @@ fn freeze_keeps_alpha() {
         // A different integrand: left alone, the rule would move α.
         mis.record(t, Example::Three.f(x), &spec::pdfs(x)).unwrap();
     }
-    let before = mis;
+    let before = mis.clone();
     assert_eq!(mis.update(), Update::Frozen);
     assert_same_state(&before, &mis, "frozen update");
     assert_eq!(mis.alpha().map(f64::to_bits), alpha);
@@ -852,7 +892,7 @@ fn non_finite_or_negative_statistic_never_reaches_alpha() {
         );
     }
     // The online estimate of m²_3 in Example 3 grows without bound; α stays valid.
-    let mut mis = SampleAllocator::<3>::new(Config::new(Rule::InverseSecondMoment).floor(0.01)).unwrap();
+    let mut mis = SampleAllocator::<3>::new(Config::new(Rule::InverseSecondMoment).with_floor(0.01)).unwrap();
     for k in 0..3000 {
         let t = k % 3;
         // u close to 1 draws x close to π, where p_3 → 0 and f/p_3 is huge.

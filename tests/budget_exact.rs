@@ -346,11 +346,11 @@ fn check_sample_budget<const N: usize, F: Exact>(
 /// The reported case: `[2^31, 2^31]` for `u32::MAX` in `f32`.
 #[test]
 fn f32_sample_budget_sums_to_budgets_above_2_pow_24() {
-    let m = Mixture::<2, f32>::uniform();
+    let m = Mixture::<2, f32>::equal();
     assert_eq!(sample_budget(&m, u32::MAX, 0), [2_147_483_648, 2_147_483_647]);
     for budget in [1 << 24, (1 << 24) + 1, (1 << 25) + 3, 1 << 31, u32::MAX - 1, u32::MAX] {
         check_sample_budget(&m, budget, 0).unwrap();
-        check_sample_budget(&Mixture::<3, f32>::uniform(), budget, 0).unwrap();
+        check_sample_budget(&Mixture::<3, f32>::equal(), budget, 0).unwrap();
         check_sample_budget(&Mixture::<3, f32>::from_weights([0.5, 0.3, 0.2]).unwrap(), budget, 0).unwrap();
         check_sample_budget(&Mixture::<3, f32>::from_weights([0.5, 0.3, 0.2]).unwrap(), budget, 7).unwrap();
         check_sample_budget(&Mixture::<3, f64>::from_weights([0.5, 0.3, 0.2]).unwrap(), budget, 0).unwrap();
@@ -362,7 +362,7 @@ fn f32_sample_budget_sums_to_budgets_above_2_pow_24() {
 #[test]
 fn sample_budget_quota_is_renormalised_and_exact() {
     // f32 thirds sum to just above 1 (3 · fl(1/3) rounds up): exact quotas B/3.
-    let m = Mixture::<3, f32>::uniform();
+    let m = Mixture::<3, f32>::equal();
     assert_eq!(sample_budget(&m, 3 * 1_000_000_001, 0), [1_000_000_001; 3]);
     check_sample_budget(&m, 3 * 1_000_000_001, 1_000_000_001).unwrap();
     // Quotas exactly at the minimum are not raised.

@@ -96,7 +96,7 @@ fn alpha_standard_errors(j: &[[[f64; 6]; 3]; 3], moments: &[TechniqueMoments; 3]
 /// One adaptive one-sample run of `SAMPLES`, with an update after the last
 /// sample so that α is the rule applied to the final moments.
 fn adaptive_run(example: Example, rule: Rule, costs: [f64; 3], seed: u64) -> (SampleAllocator<3>, [Raw; 3]) {
-    let mut mis = SampleAllocator::<3>::new(Config::new(rule).costs(costs).floor(FLOOR)).unwrap();
+    let mut mis = SampleAllocator::<3>::new(Config::new(rule).with_costs(costs).with_floor(FLOOR)).unwrap();
     let mut raw: [Raw; 3] = Default::default();
     let mut rng = stats::rng(seed);
     for step in 1..=SAMPLES {
@@ -116,7 +116,7 @@ fn adaptive_run(example: Example, rule: Rule, costs: [f64; 3], seed: u64) -> (Sa
 #[test]
 fn adaptive_alpha_converges_to_the_exact_moment_alpha() {
     let mut settings = Vec::new();
-    for rule in Rule::MOMENT_RULES {
+    for rule in Rule::ALL {
         for costs in [[1.0; 3], spec::COSTS] {
             if rule != Rule::Equal || costs == [1.0; 3] {
                 settings.push((Example::One, rule, costs));
@@ -161,8 +161,8 @@ fn adaptive_alpha_converges_to_the_exact_moment_alpha() {
 
 /// A mixed adaptive run: one-sample records with updates, then adaptive
 /// batches; returns every α it used, the final state and both estimates.
-fn mixed_run(rule: Rule, seed: u64) -> (Vec<[f64; 3]>, SampleAllocator<3>, Estimate, Estimate) {
-    let config = Config::new(rule).costs(spec::COSTS).floor(0.02);
+fn mixed_run(rule: misalloc::Strategy, seed: u64) -> (Vec<[f64; 3]>, SampleAllocator<3>, Estimate, Estimate) {
+    let config = Config::new(rule).with_costs(spec::COSTS).with_floor(0.02);
     let mut mis = SampleAllocator::<3>::new(config).unwrap();
     let mut rng = stats::rng(seed);
     let mut alphas = Vec::new();
@@ -189,7 +189,12 @@ fn mixed_run(rule: Rule, seed: u64) -> (Vec<[f64; 3]>, SampleAllocator<3>, Estim
         mis.update();
         alphas.push(*mis.alpha());
     }
-    (alphas, mis, mis.estimate().unwrap(), running.estimate().unwrap())
+    (
+        alphas,
+        mis.clone(),
+        mis.estimate().unwrap(),
+        running.estimate().unwrap(),
+    )
 }
 
 fn bits(e: &Estimate) -> (u64, u64, u64) {
@@ -198,7 +203,7 @@ fn bits(e: &Estimate) -> (u64, u64, u64) {
 
 #[test]
 fn the_same_seed_gives_the_same_bits() {
-    for rule in Rule::ALL {
+    for rule in misalloc::Strategy::ALL {
         let (alphas_a, state_a, one_a, batches_a) = mixed_run(rule, 42);
         let (alphas_b, state_b, one_b, batches_b) = mixed_run(rule, 42);
         let to_bits = |v: &[[f64; 3]]| v.iter().map(|a| a.map(f64::to_bits)).collect::<Vec<_>>();
@@ -210,7 +215,7 @@ fn the_same_seed_gives_the_same_bits() {
         let (_, _, one_c, batches_c) = mixed_run(rule, 43);
         assert_ne!(bits(&one_a), bits(&one_c), "{rule:?}");
         assert_ne!(bits(&batches_a), bits(&batches_c), "{rule:?}");
-        if rule != Rule::Equal {
+        if rule != Rule::Equal.into() {
             // α itself moved during the run (it starts equal).
             assert!(alphas_a.iter().any(|a| *a != [1.0 / 3.0; 3]), "{rule:?}");
         }

@@ -27,7 +27,7 @@ fn hex_field<'a>(line: &'a str, key: &str) -> &'a str {
 fn host_run_is_sane() {
     let out = host_output();
     let lines = scenario_lines(&out);
-    assert_eq!(lines.len(), 2 * 2 * misalloc::Rule::ALL.len());
+    assert_eq!(lines.len(), 2 * 2 * misalloc::Strategy::ALL.len());
     for line in &lines {
         let wide = line.starts_with("f64");
         let alpha: Vec<f64> = hex_field(line, "alpha=")

@@ -22,9 +22,9 @@ fn epsilon<F: Float>() -> f64 {
 fn overflowing_batch<F: Float>(pdf: F) {
     let f = pdf * F::from_f64(10.0);
     let pdfs = [pdf, pdf];
-    let mut batch = Batch::<2, F>::with_plan([10_000, 1]);
+    let mut batch = Batch::<2, F>::new([10_000, 1]);
     let mut mis = SampleAllocator::<2, F>::new(Config::new(Rule::MEq)).unwrap();
-    let mut through_allocator = Batch::<2, F>::with_plan([10_000, 1]);
+    let mut through_allocator = Batch::<2, F>::new([10_000, 1]);
     for technique in [0, 1] {
         for _ in 0..batch.planned()[technique] {
             batch.record(technique, f, &pdfs).unwrap();
@@ -56,10 +56,10 @@ fn subnormal_pdfs<F: Float>() {
     assert_eq!(mis.record(1, tiny, &pdfs), Ok(F::ONE));
     assert_eq!(mis.learn(0, F::ZERO, &pdfs), Ok(()));
     assert_eq!(
-        misalloc::one_sample_balance(&Mixture::<2, F>::uniform(), 0, F::ZERO, &pdfs),
+        misalloc::one_sample_balance(&Mixture::<2, F>::equal(), 0, F::ZERO, &pdfs),
         Ok(F::ZERO)
     );
-    let mut batch = Batch::<2, F>::with_plan([1, 1]);
+    let mut batch = Batch::<2, F>::new([1, 1]);
     assert_eq!(batch.record(0, F::ZERO, &pdfs), Ok(()));
     let estimate = mis.estimate().unwrap();
     assert_eq!((estimate.value, estimate.samples), (F::ONE / F::from_f64(2.0), 2));
@@ -102,11 +102,13 @@ fn optimal_step_takes_a_mean_whose_square_overflows() {
 }
 
 /// A sample whose gradient term `(f/q)² p/q` overflows (`f/q` near its limit,
-/// `q` tiny) is accepted under `Rule::Optimal` exactly as under every other
+/// `q` tiny) is accepted under `misalloc::Strategy::Optimal` exactly as under every other
 /// rule, and the next update still moves α.
 fn optimal_accepts_what_every_rule_accepts<F: Float>(f: F, pdf: F) {
     let pdfs = [pdf, pdf];
-    let mut by_rule = Rule::ALL.map(|rule| SampleAllocator::<2, F>::new(Config::new(rule).warmup(2)).unwrap());
+    let mut by_rule = misalloc::Strategy::ALL.map(|rule| {
+        SampleAllocator::<2, F>::new(Config::new(rule).with_warmup(misalloc::Warmup::new(2).unwrap())).unwrap()
+    });
     for mis in &mut by_rule {
         for _ in 0..2 {
             for technique in 0..2 {
@@ -117,7 +119,7 @@ fn optimal_accepts_what_every_rule_accepts<F: Float>(f: F, pdf: F) {
     }
     let optimal = by_rule
         .iter_mut()
-        .find(|m| m.config().get_rule() == Rule::Optimal)
+        .find(|m| m.config().strategy() == misalloc::Strategy::Optimal)
         .unwrap();
     assert_eq!(optimal.update(), Update::Updated);
     assert!(optimal.alpha().iter().all(|a| a.is_finite()));
@@ -135,14 +137,14 @@ fn floor_is_checked_exactly_for_f32() {
     assert!(f64::from(above) > 1.0 / 3.0);
     let below = f32::from_bits(above.to_bits() - 1);
     assert_eq!(
-        Config::<3, f32>::new(Rule::MEq).floor(above).validate(),
+        Config::<3, f32>::new(Rule::MEq).with_floor(above).validate(),
         Err(Error::InvalidFloor)
     );
-    assert_eq!(Mixture::<3, f32>::uniform().with_floor(above), Err(Error::InvalidFloor));
-    assert_eq!(Config::<3, f32>::new(Rule::MEq).floor(below).validate(), Ok(()));
-    let floored = Mixture::<3, f32>::uniform().with_floor(below).unwrap();
+    assert_eq!(Mixture::<3, f32>::equal().with_floor(above), Err(Error::InvalidFloor));
+    assert_eq!(Config::<3, f32>::new(Rule::MEq).with_floor(below).validate(), Ok(()));
+    let floored = Mixture::<3, f32>::equal().with_floor(below).unwrap();
     assert!(floored.as_array().iter().all(|&a| a >= below));
     // A power-of-two N has 1/N exact: that floor is valid in both types.
-    assert_eq!(Config::<4, f32>::new(Rule::MEq).floor(0.25).validate(), Ok(()));
-    assert_eq!(Config::<4>::new(Rule::MEq).floor(0.25).validate(), Ok(()));
+    assert_eq!(Config::<4, f32>::new(Rule::MEq).with_floor(0.25).validate(), Ok(()));
+    assert_eq!(Config::<4>::new(Rule::MEq).with_floor(0.25).validate(), Ok(()));
 }

@@ -12,7 +12,7 @@ fn floor_one_ulp_above_one_third_is_refused() {
     let floor = f64::from_bits((1.0f64 / 3.0).to_bits() + 1);
     assert_eq!(3.0 * floor, 1.0, "the rounded product the old check relied on");
     assert!(1.0 / 3.0 < floor);
-    let config = Config::<3>::new(Rule::Equal).floor(floor);
+    let config = Config::<3>::new(Rule::Equal).with_floor(floor);
     assert_eq!(config.validate(), Err(Error::InvalidFloor));
     assert_eq!(SampleAllocator::new(config).err(), Some(Error::InvalidFloor));
     assert_eq!(Mixture::<3>::equal().with_floor(floor), Err(Error::InvalidFloor));
@@ -26,13 +26,13 @@ fn floor_one_ulp_above_one_third_is_refused() {
 fn the_largest_valid_floor_is_one_over_n() {
     fn check<const N: usize>() {
         let top = 1.0 / N as f64;
-        let state = SampleAllocator::new(Config::<N>::new(Rule::MEq).floor(top)).unwrap();
+        let state = SampleAllocator::new(Config::<N>::new(Rule::MEq).with_floor(top)).unwrap();
         assert!(state.alpha().iter().all(|&a| a >= top), "N = {N}: {:?}", state.alpha());
         let m = Mixture::<N>::equal().with_floor(top).unwrap();
         assert!(m.as_array().iter().all(|&a| a >= top), "N = {N}: {:?}", m.as_array());
         let above = f64::from_bits(top.to_bits() + 1);
         assert_eq!(
-            Config::<N>::new(Rule::MEq).floor(above).validate(),
+            Config::<N>::new(Rule::MEq).with_floor(above).validate(),
             Err(Error::InvalidFloor),
             "N = {N}"
         );
@@ -84,7 +84,7 @@ fn equal_costs_cancel_at_any_scale() {
         variance,
     };
     let moments = [m(2.5, 1e150, 1e-300), m(4.0, 2e150, 3e-300)];
-    for rule in Rule::MOMENT_RULES {
+    for rule in Rule::ALL {
         let unit = allocate(rule, &moments, &[1.0; 2], 0.0).unwrap();
         for c in [f64::MAX, 1e300, 3.0, 1e-300, f64::MIN_POSITIVE, f64::from_bits(1)] {
             let equal = allocate(rule, &moments, &[c; 2], 0.0);
@@ -117,7 +117,7 @@ fn cost_units_do_not_matter() {
             variance: 6.0,
         },
     ];
-    for rule in Rule::MOMENT_RULES {
+    for rule in Rule::ALL {
         let base = allocate(rule, &moments, &[1.0, 6.24], 0.01).unwrap();
         for k in [-1000, -600, -1, 1, 600, 1000] {
             let s = 2f64.powi(k);

@@ -151,7 +151,7 @@ fn assert_finite_state(mis: &SampleAllocator<3>, what: &str) {
 }
 
 fn heavy_tail_run(rule: Rule, seed: u64) {
-    let mut mis = SampleAllocator::<3>::new(Config::new(rule).floor(FLOOR)).unwrap();
+    let mut mis = SampleAllocator::<3>::new(Config::new(rule).with_floor(FLOOR)).unwrap();
     let mut rng = stats::rng(seed);
     let mut previous_bound = f64::INFINITY;
     for step in 1..=SAMPLES {

@@ -1,4 +1,4 @@
-//! Rule::Optimal: the pure step with exact (quadrature) gradients converges to
+//! misalloc::Strategy::Optimal: the pure step with exact (quadrature) gradients converges to
 //! the optima of SPEC's examples, and the streaming rule behaves.
 
 #![allow(clippy::needless_range_loop)]
@@ -6,7 +6,7 @@
 mod common;
 
 use common::spec::{self, Example};
-use misalloc::{optimal_step, Config, Error, Mixture, Rule, SampleAllocator, Update};
+use misalloc::{optimal_step, Config, Error, Mixture, SampleAllocator, Update};
 
 /// Iterates the exact step from equal α (shared with the paper example).
 fn iterate(example: Example, costs: &[f64; 3], steps: usize) -> (Mixture<3>, Vec<f64>) {
@@ -115,7 +115,12 @@ fn the_step_keeps_the_floor_and_refuses_bad_input() {
 
 #[test]
 fn the_streaming_rule_waits_for_samples_and_resets_its_window() {
-    let mut mis = SampleAllocator::<2>::new(Config::new(Rule::Optimal).warmup(2).floor(0.0)).unwrap();
+    let mut mis = SampleAllocator::<2>::new(
+        Config::new(misalloc::Strategy::Optimal)
+            .with_warmup(misalloc::Warmup::new(2).unwrap())
+            .with_floor(0.0),
+    )
+    .unwrap();
     // Two techniques on [0, 1]: p_1 = 1, p_2 = 2x; f = 2x = p_2.
     let mut k = 0u32;
     let mut draw = |mis: &mut SampleAllocator<2>| {
@@ -155,7 +160,7 @@ fn adaptive_optimal_meets_its_targets() {
         (Example::Three, [1.0; 3], 1.34),
         (Example::One, spec::COSTS, 32.0),
     ] {
-        let m = measure(example, Rule::Optimal, costs, 400);
+        let m = measure(example, misalloc::Strategy::Optimal, costs, 400);
         let scale = if costs == [1.0; 3] { 1.0 } else { m.cost_per_sample };
         let (value, se) = (m.n_var * scale, m.n_var_se * scale);
         println!("{example:?} costs {costs:?}: {value:.3} ± {se:.3} (target {target})");

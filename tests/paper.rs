@@ -63,7 +63,7 @@ fn every_spec_alpha_and_variance_is_reproduced() {
         for c in &CASES {
             let exact = experiment::exact_case(ex, c, &moments).unwrap();
             if let Some(alpha) = c.spec_alpha(ex) {
-                let tolerance = if c.rule == Rule::MEqEfficient {
+                let tolerance = if c.rule == misalloc::Strategy::Rule(Rule::MEqEfficient) {
                     PRINTED_ALPHA_4
                 } else {
                     PRINTED_ALPHA
@@ -116,7 +116,7 @@ fn example_1_inefficiencies_match_spec() {
 
 #[test]
 fn exact_optimal_alpha_is_the_optimum() {
-    // Rule::Optimal's exact α: 1000 exact steps from equal α. The optima:
+    // misalloc::Strategy::Optimal's exact α: 1000 exact steps from equal α. The optima:
     // Example 1 V1 = 22.71 (printed to four digits: within 0.005), Example 2
     // 4.195, Example 3 0 (q ∝ f), cost-aware Example 1 (Σαc)·V1 = 26.68.
     let one = Estimator::OneSample.index();
@@ -141,7 +141,7 @@ fn exact_optimal_alpha_is_the_optimum() {
             let c = exact(ex, "optimal/c");
             c.unit_cost * c.v1[one]
         };
-        for c in CASES.iter().filter(|c| c.rule != Rule::Optimal) {
+        for c in CASES.iter().filter(|c| c.rule != misalloc::Strategy::Optimal) {
             let e = experiment::exact_case(ex, c, &moments).unwrap();
             assert!(opt <= e.v1[one] + 1e-9, "example {} {}", ex.number(), c.label);
             assert!(

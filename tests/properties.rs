@@ -344,8 +344,8 @@ fn any_u() -> impl Strategy<Value = f64> {
     f64::any_u()
 }
 
-fn rule() -> impl Strategy<Value = Rule> {
-    (0..Rule::ALL.len()).prop_map(|i| Rule::ALL[i])
+fn rule() -> impl Strategy<Value = misalloc::Strategy> {
+    (0..misalloc::Strategy::ALL.len()).prop_map(|i| misalloc::Strategy::ALL[i])
 }
 
 fn cost() -> impl Strategy<Value = f64> {
@@ -381,8 +381,12 @@ fn config_of<const N: usize, F: TestFloat>() -> impl Strategy<Value = Config<N, 
         Just(F::down(1.0 / n)),
         (0.0..=1.0f64).prop_map(move |x| F::down(x / n))
     ];
-    (rule(), floor, costs_of::<N, F>(), 2u64..12)
-        .prop_map(|(rule, floor, costs, warmup)| Config::new(rule).floor(floor).costs(costs).warmup(warmup))
+    (rule(), floor, costs_of::<N, F>(), 2u64..12).prop_map(|(rule, floor, costs, warmup)| {
+        Config::new(rule)
+            .with_floor(floor)
+            .with_costs(costs)
+            .with_warmup(misalloc::Warmup::try_from(warmup).unwrap())
+    })
 }
 
 /// Mixture weights: zeros, subnormal, tiny, ordinary and huge, never all zero.
@@ -627,7 +631,7 @@ fn check_alpha<const N: usize, F: TestFloat>(alpha: &[F; N], floor: F) -> Result
 
 /// Every observable of the state is finite and consistent.
 fn check_state<const N: usize, F: TestFloat>(s: &SampleAllocator<N, F>) -> Result<(), TestCaseError> {
-    check_alpha(s.alpha(), s.config().get_floor())?;
+    check_alpha(s.alpha(), s.config().floor())?;
     if let Some(e) = s.estimate() {
         prop_assert!(
             e.value.is_finite() && e.standard_error >= F::ZERO && e.samples > 0,
@@ -668,15 +672,15 @@ impl<const N: usize, F: TestFloat> World<N, F> {
     fn new(config: Config<N, F>, stream: Stream) -> Self {
         World {
             mis: SampleAllocator::new(config).expect("valid config"),
-            batch: Batch::with_plan([0; N]),
+            batch: Batch::new([0; N]),
             stream,
         }
     }
 
     /// Applies one operation, checking what it promises; then the invariants.
     fn apply(&mut self, op: &Op<F>) -> Result<(), TestCaseError> {
-        let before = self.mis;
-        let batch_before = self.batch;
+        let before = self.mis.clone();
+        let batch_before = self.batch.clone();
         match op {
             Op::Record(raw) => {
                 let (t, f, p) = self.stream.realise_as::<N, F>(raw);
@@ -708,7 +712,10 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                 if outcome != Update::Updated {
                     assert_same_state(&before, &self.mis, "update without change")?;
                 }
-                let warm = before.samples().iter().all(|&n| n >= before.config().get_warmup());
+                let warm = before
+                    .samples()
+                    .iter()
+                    .all(|&n| n >= u64::from(before.config().warmup().samples()));
                 let expected_skip = if before.is_frozen() {
                     Some(Update::Frozen)
                 } else if !warm {
@@ -781,7 +788,7 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                 prop_assert_eq!(counts.iter().map(|&n| u64::from(n)).sum::<u64>(), u64::from(*budget));
             }
             Op::CostBudget(budget) => match self.mis.cost_budget(*budget) {
-                Ok(counts) => prop_assert!(spent(&counts, self.mis.config().get_costs()) <= *budget),
+                Ok(counts) => prop_assert!(spent(&counts, self.mis.config().costs()) <= *budget),
                 Err(e) => {
                     if budget.is_finite() && *budget >= F::ZERO {
                         prop_assert_eq!(e, Error::BudgetTooLarge);
@@ -815,7 +822,7 @@ fn run_ops<const N: usize, F: TestFloat>(
 ) -> Result<World<N, F>, TestCaseError> {
     let mut world = World::new(config, stream);
     check_state(&world.mis)?;
-    prop_assert_eq!(bits(world.mis.alpha()), bits(Mixture::<N, F>::uniform().as_array()));
+    prop_assert_eq!(bits(world.mis.alpha()), bits(Mixture::<N, F>::equal().as_array()));
     for op in ops {
         world.apply(op)?;
     }
@@ -826,7 +833,7 @@ fn run_ops<const N: usize, F: TestFloat>(
 /// reach the interesting outcomes: if they did not, the invariants above
 /// would hold vacuously.
 fn reach_every_outcome<F: TestFloat>() {
-    let config = Config::<3, F>::new(Rule::MEq).warmup(2);
+    let config = Config::<3, F>::new(Rule::MEq).with_warmup(misalloc::Warmup::new(2).unwrap());
     let stream = Stream {
         coefficients: [1.0, -0.5, 2.0],
         example: None,
@@ -842,7 +849,7 @@ fn reach_every_outcome<F: TestFloat>() {
         world.apply(&Op::Record(ok(k % 3, 0.1 + 0.1 * k as f64))).unwrap();
     }
     world.apply(&Op::Update).unwrap();
-    assert_ne!(bits(world.mis.alpha()), bits(Mixture::<3, F>::uniform().as_array()));
+    assert_ne!(bits(world.mis.alpha()), bits(Mixture::<3, F>::equal().as_array()));
     world
         .apply(&Op::Record(Raw {
             corrupt: Some(Corrupt::Pdf(1, F::nan())),
@@ -951,9 +958,9 @@ fn estimate_input<F: TestFloat>() -> impl Strategy<Value = Estimate<F>> {
 /// `RunningMoments::push`: a refused value changes nothing; an accepted one
 /// adds one to the count and keeps every field finite.
 fn push_is_atomic<F: TestFloat>(values: &[F]) -> Result<(), TestCaseError> {
-    let mut acc = RunningMoments::<F>::empty();
+    let mut acc = RunningMoments::<F>::new();
     for &x in values {
-        let before = acc;
+        let before = acc.clone();
         match acc.push(x) {
             Ok(()) => {
                 prop_assert_eq!(acc.count(), before.count() + 1);
@@ -977,7 +984,7 @@ fn push_is_atomic<F: TestFloat>(values: &[F]) -> Result<(), TestCaseError> {
             }
         }
         // A pushed copy is what push stores, and `pushed` never changes `self`.
-        let copy = acc;
+        let copy = acc.clone();
         let _ = copy.pushed(F::ONE);
         prop_assert!(same_bits(&copy, &acc));
     }
@@ -987,10 +994,10 @@ fn push_is_atomic<F: TestFloat>(values: &[F]) -> Result<(), TestCaseError> {
 /// `Batch::record`: a refused sample changes nothing, an accepted one is
 /// counted once; the estimators never return a non-finite value.
 fn batch_is_atomic<F: TestFloat>(planned: [u32; 3], stream: Stream, raws: &[Raw<F>]) -> Result<(), TestCaseError> {
-    let mut batch = Batch::<3, F>::with_plan(planned);
+    let mut batch = Batch::<3, F>::new(planned);
     for raw in raws {
         let (t, f, p) = stream.realise_as::<3, F>(raw);
-        let before = batch;
+        let before = batch.clone();
         match batch.record(t, f, &p) {
             Ok(()) => {
                 prop_assert!(t < 3);
@@ -1033,10 +1040,10 @@ fn batch_is_atomic<F: TestFloat>(planned: [u32; 3], stream: Stream, raws: &[Raw<
 /// one adds its samples and one batch, and the combined estimate is finite
 /// with a standard error that is infinite only if an input's was.
 fn add_is_atomic<F: TestFloat>(estimates: &[Estimate<F>]) -> Result<(), TestCaseError> {
-    let mut run = RunningEstimate::<F>::empty();
+    let mut run = RunningEstimate::<F>::new();
     let mut infinite_input = false;
     for e in estimates {
-        let before = run;
+        let before = run.clone();
         match run.add(e) {
             Ok(()) => {
                 infinite_input |= e.standard_error.is_infinite();
@@ -1192,7 +1199,7 @@ fn merge_matches_sequential<const N: usize, F: TestFloat>(
 ) -> Result<(), TestCaseError> {
     let split = split % (raws.len() + 1);
     let fresh = SampleAllocator::new(config).expect("valid config");
-    let (mut sequential, mut first, mut second) = (fresh, fresh, fresh);
+    let (mut sequential, mut first, mut second) = (fresh.clone(), fresh.clone(), fresh);
     let mut balance = [Spread::default(); N];
     let mut own = [Spread::default(); N];
     let mut contributions = Spread::default();
@@ -1257,10 +1264,10 @@ fn merge_empty_is_identity<const N: usize, F: TestFloat>(
     let world = run_ops(config, stream, ops)?;
     let state = world.mis;
     let empty = SampleAllocator::new(config).expect("valid config");
-    let mut merged = state;
+    let mut merged = state.clone();
     merged.merge(&empty)?;
     assert_same_state(&state, &merged, "state.merge(empty)")?;
-    let mut copy = empty;
+    let mut copy = empty.clone();
     copy.merge(&state)?;
     for i in 0..N {
         prop_assert!(same_bits(copy.technique(i).unwrap(), state.technique(i).unwrap()));
@@ -1278,7 +1285,7 @@ fn merge_empty_is_identity<const N: usize, F: TestFloat>(
 fn merge_overflow<F: TestFloat>(stream: Stream, scale: f64, a: &[Raw<F>], b: &[Raw<F>]) -> Result<(), TestCaseError> {
     let stream = stream.with_scale(scale);
     let fresh = SampleAllocator::new(Config::<2, F>::new(Rule::MEq)).expect("valid config");
-    let (mut x, mut y) = (fresh, fresh);
+    let (mut x, mut y) = (fresh.clone(), fresh);
     for raw in a {
         let (t, f, p) = stream.realise_as::<2, F>(raw);
         let _ = x.record(t, f, &p);
@@ -1287,7 +1294,7 @@ fn merge_overflow<F: TestFloat>(stream: Stream, scale: f64, a: &[Raw<F>], b: &[R
         let (t, f, p) = stream.with_scale(-scale).realise_as::<2, F>(raw);
         let _ = y.record(t, f, &p);
     }
-    let before = x;
+    let before = x.clone();
     match x.merge(&y) {
         Ok(()) => check_state(&x)?,
         Err(e) => {
@@ -1867,7 +1874,7 @@ fn permutation_exact<const N: usize>(techniques: [Dyadic; N], perm: &[usize], fl
     let pairs = techniques.map(dyadic_technique);
     let moments = pairs.map(|p| p.0);
     let costs = pairs.map(|p| p.1);
-    for rule in Rule::MOMENT_RULES {
+    for rule in Rule::ALL {
         if rule == Rule::MEqEfficient {
             continue; // iterates with inexact sums: see `permutation_within_rounding`
         }
@@ -1897,7 +1904,7 @@ fn permutation_within_rounding<const N: usize>(
     perm: &[usize],
     floor: f64,
 ) -> Result<(), TestCaseError> {
-    for rule in Rule::MOMENT_RULES {
+    for rule in Rule::ALL {
         let a = allocate(rule, &moments, &costs, floor)?;
         let b = allocate(rule, &permute(&moments, perm), &permute(&costs, perm), floor)?;
         let a = permute(a.as_array(), perm);
@@ -2078,7 +2085,7 @@ fn scaling_by_any_constant<const N: usize>(
     steps: &[Option<Raw>],
 ) -> Result<(), TestCaseError> {
     scaled_runs(config, stream, scale, steps, |a, b| {
-        assert_alpha_close(a.alpha(), b.alpha(), a.config().get_floor(), rounding_tolerance(a))
+        assert_alpha_close(a.alpha(), b.alpha(), a.config().floor(), rounding_tolerance(a))
     })
 }
 
@@ -2099,7 +2106,7 @@ fn permutation_in_the_stream<const N: usize>(
     for (j, &i) in perm.iter().enumerate() {
         inverse[i] = j;
     }
-    let permuted = config.costs(permute(config.get_costs(), perm));
+    let permuted = config.with_costs(permute(config.costs(), perm));
     paired_runs(
         (config, permuted),
         stream,
@@ -2112,7 +2119,7 @@ fn permutation_in_the_stream<const N: usize>(
             let iteration = MEQ_EFFICIENT_ITERATIONS as f64 * (2.0 * N as f64 + 4.0) * EPS;
             let tolerance = rounding_tolerance(a) + iteration;
             let expected = permute(a.alpha(), perm);
-            assert_alpha_close(&expected, b.alpha(), a.config().get_floor(), tolerance)
+            assert_alpha_close(&expected, b.alpha(), a.config().floor(), tolerance)
         },
     )
 }
@@ -2196,8 +2203,6 @@ fn invalid_field(rule: Rule, m: &TechniqueMoments) -> bool {
         Rule::MEq => bad(m.m_eq),
         Rule::InverseSecondMoment => bad(m.second_moment),
         Rule::MEqEfficient => bad(m.m_eq) || !m.mu_eq.is_finite(),
-        // Not a function of moments: refused after the floor and cost checks.
-        Rule::Optimal => false,
     }
 }
 
@@ -2216,7 +2221,7 @@ fn allocate_is_total<const N: usize>(
         match result {
             Ok(m) => {
                 prop_assert!(
-                    rule != Rule::Optimal && floor_ok && bad_cost.is_none() && bad_moment.is_none(),
+                    floor_ok && bad_cost.is_none() && bad_moment.is_none(),
                     "{rule:?} accepted {moments:?}"
                 );
                 check_alpha(m.as_array(), floor)?;
@@ -2226,8 +2231,6 @@ fn allocate_is_total<const N: usize>(
                     Error::InvalidFloor
                 } else if let Some(technique) = bad_cost {
                     Error::InvalidCost { technique }
-                } else if rule == Rule::Optimal {
-                    Error::RequiresSamples
                 } else if let Some(technique) = bad_moment {
                     Error::InvalidMoments { technique }
                 } else {

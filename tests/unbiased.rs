@@ -48,16 +48,16 @@ const K: f64 = 4.0;
 /// how many samples adaptation is frozen (if ever).
 #[derive(Clone, Copy, Debug)]
 struct Setting {
-    rule: Rule,
+    rule: misalloc::Strategy,
     costs: bool,
     freeze_after: Option<u32>,
 }
 
 impl Setting {
     fn config(&self) -> Config<3> {
-        let config = Config::new(self.rule).floor(FLOOR);
+        let config = Config::new(self.rule).with_floor(FLOOR);
         if self.costs {
-            config.costs(spec::COSTS)
+            config.with_costs(spec::COSTS)
         } else {
             config
         }
@@ -77,10 +77,10 @@ impl Setting {
 
 fn settings() -> Vec<Setting> {
     let mut all = Vec::new();
-    for rule in Rule::ALL {
+    for rule in misalloc::Strategy::ALL {
         for costs in [false, true] {
             // With equal weights the costs change nothing.
-            if rule != Rule::Equal || !costs {
+            if rule != Rule::Equal.into() || !costs {
                 all.push(Setting {
                     rule,
                     costs,
@@ -91,7 +91,7 @@ fn settings() -> Vec<Setting> {
     }
     // Adaptation frozen half-way.
     all.push(Setting {
-        rule: Rule::MEq,
+        rule: Rule::MEq.into(),
         costs: true,
         freeze_after: Some(SAMPLES / 2),
     });
@@ -209,7 +209,7 @@ fn adaptive_standard_errors_are_honest() {
     ];
     for (n, (example, rule, costs)) in settings.into_iter().enumerate() {
         let setting = Setting {
-            rule,
+            rule: rule.into(),
             costs,
             freeze_after: None,
         };

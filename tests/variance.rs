@@ -38,7 +38,7 @@ const MIN_PER_TECHNIQUE: u32 = 2;
 const K: f64 = 4.0;
 
 /// Where the fixed α comes from.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 #[allow(clippy::large_enum_variant)] // a test-only value type; its size is irrelevant here
 enum Source {
     /// A `SampleAllocator` that is never updated (α stays equal) or is frozen:
@@ -86,9 +86,9 @@ const ESTIMATORS: [&str; 3] = ["one-sample balance", "multi-sample balance", "eq
 
 fn one_sample_run(case: &Case, seed: u64) -> Estimate {
     let mut rng = stats::rng(seed);
-    match case.source {
+    match case.source.clone() {
         Source::Allocator(start) => {
-            let mut mis = start;
+            let mut mis = start.clone();
             for step in 1..=SAMPLES {
                 let i = mis.select_rng(&mut rng);
                 let (f, p) = stats::draw(case.example, i, &mut rng);
@@ -120,7 +120,7 @@ fn one_sample_run(case: &Case, seed: u64) -> Estimate {
 /// One batch of `SAMPLES` samples; returns (balance, equal weights).
 fn batch_run(case: &Case, seed: u64) -> (Estimate, Estimate) {
     let mut rng = stats::rng(seed);
-    let (mut batch, mut mis) = match case.source {
+    let (mut batch, mut mis) = match case.source.clone() {
         Source::Allocator(mis) => (mis.plan_batch(SAMPLES, MIN_PER_TECHNIQUE), Some(mis)),
         Source::Mixture(m) => (Batch::new(sample_budget(&m, SAMPLES, MIN_PER_TECHNIQUE)), None),
     };
@@ -151,7 +151,7 @@ fn cases() -> Vec<Case> {
     // A state that learned 1000 samples of each technique (Example 1), updated
     // once under 1/m² and froze: its α is some fixed point near SPEC's row.
     let frozen = {
-        let mut mis = SampleAllocator::<3>::new(Config::new(Rule::InverseSecondMoment).floor(0.01)).unwrap();
+        let mut mis = SampleAllocator::<3>::new(Config::new(Rule::InverseSecondMoment).with_floor(0.01)).unwrap();
         let mut rng = stats::rng(77);
         for k in 0..3 {
             for _ in 0..1000 {

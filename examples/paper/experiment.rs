@@ -9,7 +9,9 @@
 
 use super::adaptive_runs::{self, Measured};
 use super::spec::{self, Example, COSTS};
-use misalloc::{allocate, unit_interval, Config, Error, Rule, RunningEstimate, SampleAllocator, TechniqueMoments};
+use misalloc::{
+    allocate, unit_interval, Config, Error, Rule, RunningEstimate, SampleAllocator, Strategy, TechniqueMoments,
+};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
 use rayon::prelude::*;
@@ -20,38 +22,38 @@ pub struct Case {
     /// How the paper writes it.
     pub label: &'static str,
     /// The crate's rule.
-    pub rule: Rule,
+    pub rule: Strategy,
     /// Whether the rule sees the costs `c = (1, 6.24, 3.28)` (else unit costs).
     pub with_costs: bool,
 }
 
 /// Every rule of SPEC §3 as the paper's tables list them; `eq. 49` is
 /// [`Rule::MEqEfficient`] (with equal costs it is `M_eq` itself, so only the
-/// cost-aware form is a row of its own). Then [`Rule::Optimal`], beyond the
+/// cost-aware form is a row of its own). Then [`Strategy::Optimal`], beyond the
 /// paper, in its variance form and its cost-aware form (minimum
 /// `(Σ α_i c_i)·V1`).
 pub const CASES: [Case; 12] = [
-    case("Equal", Rule::Equal, false),
-    case("1/v", Rule::InverseVariance, false),
-    case("1/(c v)", Rule::InverseVariance, true),
-    case("σ_eq", Rule::SigmaEq, false),
-    case("σ_eq/√c", Rule::SigmaEq, true),
-    case("1/m²", Rule::InverseSecondMoment, false),
-    case("1/(c m²)", Rule::InverseSecondMoment, true),
-    case("M_eq", Rule::MEq, false),
-    case("M_eq/√c", Rule::MEq, true),
-    case("eq. 49", Rule::MEqEfficient, true),
-    case("optimal", Rule::Optimal, false),
-    case("optimal/c", Rule::Optimal, true),
+    case("Equal", Strategy::Rule(Rule::Equal), false),
+    case("1/v", Strategy::Rule(Rule::InverseVariance), false),
+    case("1/(c v)", Strategy::Rule(Rule::InverseVariance), true),
+    case("σ_eq", Strategy::Rule(Rule::SigmaEq), false),
+    case("σ_eq/√c", Strategy::Rule(Rule::SigmaEq), true),
+    case("1/m²", Strategy::Rule(Rule::InverseSecondMoment), false),
+    case("1/(c m²)", Strategy::Rule(Rule::InverseSecondMoment), true),
+    case("M_eq", Strategy::Rule(Rule::MEq), false),
+    case("M_eq/√c", Strategy::Rule(Rule::MEq), true),
+    case("eq. 49", Strategy::Rule(Rule::MEqEfficient), true),
+    case("optimal", Strategy::Optimal, false),
+    case("optimal/c", Strategy::Optimal, true),
 ];
 
-/// Exact steps behind the "exact α" of [`Rule::Optimal`]: the optimum of
+/// Exact steps behind the "exact α" of [`Strategy::Optimal`]: the optimum of
 /// Example 1 lies on the boundary (α_1 = 0), where the multiplicative steps
 /// converge sublinearly, and 1000 steps bring `V1` within 0.005 of 22.71
 /// (`tests/optimal.rs`).
 pub const OPTIMAL_EXACT_STEPS: usize = 1000;
 
-const fn case(label: &'static str, rule: Rule, with_costs: bool) -> Case {
+const fn case(label: &'static str, rule: Strategy, with_costs: bool) -> Case {
     Case {
         label,
         rule,
@@ -73,12 +75,12 @@ impl Case {
     pub fn spec_row(&self, example: Example) -> Option<spec::TableRow> {
         spec::table()
             .into_iter()
-            .find(|r| r.example == example && r.rule == self.rule && r.with_costs == self.with_costs)
+            .find(|r| Strategy::Rule(r.rule) == self.rule && r.example == example && r.with_costs == self.with_costs)
     }
 
     /// SPEC's α for this case, if SPEC lists it (the eq. 49 fixed point only for Example 1).
     pub fn spec_alpha(&self, example: Example) -> Option<[f64; 3]> {
-        if self.rule == Rule::MEqEfficient {
+        if self.rule == Strategy::Rule(Rule::MEqEfficient) {
             return (example == Example::One).then_some(spec::MEQ_EFFICIENT_EXAMPLE_1);
         }
         self.spec_row(example).map(|r| r.alpha)
@@ -180,17 +182,16 @@ pub struct ExactCase {
     pub unit_cost: f64,
 }
 
-/// The exact α and variances of `case` on `example`. For [`Rule::Optimal`],
+/// The exact α and variances of `case` on `example`. For [`Strategy::Optimal`],
 /// which is not a function of the moments, the exact α is the optimum itself:
 /// [`OPTIMAL_EXACT_STEPS`] steps of `optimal_step` with exact gradients from
 /// equal α ([`spec::optimal_iterate`]).
 pub fn exact_case(example: Example, case: &Case, moments: &[TechniqueMoments; 3]) -> Result<ExactCase, Error> {
-    let alpha = if case.rule == Rule::Optimal {
-        *spec::optimal_iterate(example, &case.rule_costs(), OPTIMAL_EXACT_STEPS)
+    let alpha = match case.rule {
+        Strategy::Optimal => *spec::optimal_iterate(example, &case.rule_costs(), OPTIMAL_EXACT_STEPS)
             .0
-            .as_array()
-    } else {
-        *allocate(case.rule, moments, &case.rule_costs(), 0.0)?.as_array()
+            .as_array(),
+        Strategy::Rule(rule) => *allocate(rule, moments, &case.rule_costs(), 0.0)?.as_array(),
     };
     Ok(ExactCase {
         alpha,
@@ -218,7 +219,7 @@ pub struct Plan {
     /// Run `r` uses the seed of run number `first_run + r`: another value
     /// repeats the experiment on fresh samples.
     pub first_run: u64,
-    /// Seeded runs per cell of the [`Rule::Optimal`] target tables
+    /// Seeded runs per cell of the [`Strategy::Optimal`] target tables
     /// ([`measure_targets`]), at [`adaptive_runs::SAMPLES`] samples each.
     /// 300 or more give a verdict against the targets.
     pub target_runs: u64,
@@ -231,7 +232,7 @@ impl Plan {
             checkpoints: geometric(35, 5000, 30),
             runs: 1000,
             floor: 0.0,
-            warmup: u64::from(misalloc::DEFAULT_WARMUP),
+            warmup: u64::from(misalloc::Warmup::DEFAULT.samples()),
             first_run: 0,
             target_runs: 300,
         }
@@ -243,7 +244,7 @@ impl Plan {
             checkpoints: geometric(35, 1000, 16),
             runs: 100,
             floor: 0.0,
-            warmup: u64::from(misalloc::DEFAULT_WARMUP),
+            warmup: u64::from(misalloc::Warmup::DEFAULT.samples()),
             first_run: 0,
             target_runs: QUICK_TARGET_RUNS,
         }
@@ -307,9 +308,9 @@ fn draw<R: Rng>(example: Example, technique: usize, rng: &mut R) -> (f64, [f64; 
 
 fn config(case: &Case, plan: &Plan) -> Config<3> {
     Config::new(case.rule)
-        .costs(case.rule_costs())
-        .floor(plan.floor)
-        .warmup(plan.warmup)
+        .with_costs(case.rule_costs())
+        .with_floor(plan.floor)
+        .with_warmup(misalloc::Warmup::try_from(plan.warmup).unwrap())
 }
 
 /// One adaptive one-sample run: select, sample, record; read the estimate and
@@ -493,21 +494,21 @@ pub fn run_case(
 /// run the code.
 pub const QUICK_TARGET_RUNS: u64 = 20;
 
-/// One setting of the [`Rule::Optimal`] targets: an example, with or without costs.
+/// One setting of the [`Strategy::Optimal`] targets: an example, with or without costs.
 #[derive(Clone, Copy, Debug)]
 pub struct TargetSetting {
     /// The example.
     pub example: Example,
     /// Whether the rules see the costs (then the figure is `C_T·N·Var`).
     pub with_costs: bool,
-    /// The target for the adaptive one-sample estimator under `Rule::Optimal`.
+    /// The target for the adaptive one-sample estimator under `Strategy::Optimal`.
     pub target: f64,
     /// The optimum the target is a multiple of (`None` for Example 3, whose
     /// optimum is 0 and whose target is a tenth of Equal's 13.35).
     pub optimum: Option<f64>,
 }
 
-/// The four targets `Rule::Optimal` is held to, for the realised figure of
+/// The four targets `Strategy::Optimal` is held to, for the realised figure of
 /// the adaptive one-sample estimator at [`adaptive_runs::SAMPLES`] samples:
 /// `N·Var ≤ 25.0` on Example 1 (1.1 × the optimum 22.71), `≤ 4.61` on
 /// Example 2 (1.1 × 4.195), `≤ 1.34` on Example 3 (Equal's 13.35 / 10), and
@@ -540,7 +541,11 @@ impl TargetSetting {
 }
 
 /// The rules compared in the target tables, in column order.
-pub const TARGET_RULES: [Rule; 3] = [Rule::Optimal, Rule::MEq, Rule::Equal];
+pub const TARGET_RULES: [Strategy; 3] = [
+    Strategy::Optimal,
+    Strategy::Rule(Rule::MEq),
+    Strategy::Rule(Rule::Equal),
+];
 
 /// Realised `N·Var` (with costs `C_T·N·Var`) and its standard error.
 #[derive(Clone, Copy, Debug)]

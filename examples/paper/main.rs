@@ -13,7 +13,7 @@
 //! * the variance and inefficiency tables (shape of Tables 2–5): exact `V1` at the
 //!   exact α beside the measured `N·Var` of the adaptive estimators, with flags;
 //! * convergence charts (shape of Figs. 2–3), one per example, as SVG and PNG;
-//! * two tables for `Rule::Optimal`: its realised `N·Var` at `N = 10⁴` beside
+//! * two tables for `misalloc::Strategy::Optimal`: its realised `N·Var` at `N = 10⁴` beside
 //!   `MEq` and `Equal` from the same seeds, one-sample against the targets and
 //!   multi-sample (`--target-runs`, default 300; 1000 in `examples/optimal.rs`).
 //!
@@ -38,12 +38,12 @@ use std::time::Instant;
 const HELP: &str = "\
 usage: cargo run --release --example paper -- [options]
 
-  --quick       N up to 1000 and 100 runs, 20 runs per Rule::Optimal
+  --quick       N up to 1000 and 100 runs, 20 runs per misalloc::Strategy::Optimal
                 target cell: a few seconds (for CI)
   --check       exit 1 unless every exact α and V1 agrees with SPEC §6
   --runs R      runs per case and sampling loop (default 1000, quick 100)
   --target-runs R
-                runs per cell of the Rule::Optimal target tables, N = 10^4
+                runs per cell of the misalloc::Strategy::Optimal target tables, N = 10^4
                 samples each (default 300, the fewest that get a verdict;
                 quick 20)
   --floor F     defensive floor of every technique (default 0, so the
@@ -161,7 +161,7 @@ fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
             summaries.push(experiment::run_case(example, case, &moments, plan, &|| bar.inc(1))?);
         }
     }
-    bar.set_message("Rule::Optimal targets".to_string());
+    bar.set_message("misalloc::Strategy::Optimal targets".to_string());
     let targets = experiment::measure_targets(plan, &|| bar.inc(plan.target_runs));
     bar.finish_and_clear();
     let sampling = start.elapsed();

@@ -18,7 +18,7 @@ const HEIGHT: u32 = 1100;
 const FONT: &str = "sans-serif";
 
 /// Twelve colours, one per case: Tableau 10, then black and magenta for
-/// `Rule::Optimal` (drawn thicker too).
+/// `misalloc::Strategy::Optimal` (drawn thicker too).
 const PALETTE: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -34,9 +34,9 @@ const PALETTE: [RGBColor; 12] = [
     RGBColor(200, 0, 200),
 ];
 
-/// Line width of a case's curve: `Rule::Optimal`'s stand out.
+/// Line width of a case's curve: `misalloc::Strategy::Optimal`'s stand out.
 fn width(case: usize) -> u32 {
-    if CASES[case].rule == misalloc::Rule::Optimal {
+    if CASES[case].rule == misalloc::Strategy::Optimal {
         3
     } else {
         2

@@ -37,7 +37,7 @@ fn spec_inefficiency(example: Example, case: usize) -> Option<f64> {
     }
 }
 
-/// The optima [`misalloc::Rule::Optimal`] approaches (minimum one-sample `V1`,
+/// The optima [`misalloc::Strategy::Optimal`] approaches (minimum one-sample `V1`,
 /// with costs minimum `(Σαc)·V1`) and the tolerance its exact α (1000 exact
 /// steps) is held to: Example 1 `V1 = 22.71` and Example 2
 /// `4.195` to printing precision, Example 3 `V1 = 0` (below 1e-4), and
@@ -66,7 +66,7 @@ fn spec_checks(summaries: &[CaseSummary]) -> Vec<SpecCheck> {
         let c = &CASES[s.case];
         let name = format!("example {} {}", s.example.number(), c.label);
         if let Some(alpha) = c.spec_alpha(s.example) {
-            let tolerance = if c.rule == misalloc::Rule::MEqEfficient {
+            let tolerance = if c.rule == misalloc::Strategy::Rule(misalloc::Rule::MEqEfficient) {
                 ALPHA4_TOLERANCE
             } else {
                 ALPHA_TOLERANCE
@@ -187,7 +187,7 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary], targets: &[Ta
     );
     let _ = writeln!(
         o,
-        "Exact values (quadrature, computed here) against SPEC §6 and Rule::Optimal's optima: {} of {} agree to \
+        "Exact values (quadrature, computed here) against SPEC §6 and misalloc::Strategy::Optimal's optima: {} of {} agree to \
          printing precision{}.\n",
         checks.len() - failed.len(),
         checks.len(),
@@ -437,7 +437,7 @@ pub fn render(plan: &Plan, quick: bool, summaries: &[CaseSummary], targets: &[Ta
          balance heuristic more variance than α = 1/n; α ∝ σ_eq is the Neyman allocation of the equal-weight \
          estimator, variance (Σσ_eq)². The cost-aware rules (σ/√c, M/√c, 1/(c v), 1/(c m²), eq. 49) are \
          heuristics, and none of these closed-form rules is the optimum.\n\
-         * optimal, optimal/c: Rule::Optimal without and with the costs, a multiplicative step \
+         * optimal, optimal/c: misalloc::Strategy::Optimal without and with the costs, a multiplicative step \
          towards the minimum of the one-sample V1 (of (Σαc)·V1 with costs) from the gradient G_i = ∫ f² p_i / q_α² \
          estimated on the samples since the last update. Proven: with exponent 1 and equal costs the step is the \
          minimum-variance population Monte Carlo update of Douc, Guillin, Marin & Robert (2007), which decreases \
@@ -480,7 +480,7 @@ fn exact_of(summaries: &[CaseSummary], example: Example, label: &str, e: Estimat
         .map(|s| s.exact.v1[e.index()] * if with_costs { s.exact.unit_cost } else { 1.0 })
 }
 
-/// The two `Rule::Optimal` tables: against the targets (one-sample) and on the multi-sample path.
+/// The two `misalloc::Strategy::Optimal` tables: against the targets (one-sample) and on the multi-sample path.
 fn render_targets(o: &mut String, plan: &Plan, summaries: &[CaseSummary], targets: &[TargetRow]) {
     let runs = plan.target_runs;
     let enough = runs >= 300;
@@ -502,7 +502,7 @@ fn render_targets(o: &mut String, plan: &Plan, summaries: &[CaseSummary], target
     };
     let _ = writeln!(
         o,
-        "## Rule::Optimal targets\n\n\
+        "## misalloc::Strategy::Optimal targets\n\n\
          Adaptive one-sample balance estimator (eq. 27), select_rng / record, update every {} samples. {common} \
          Verdict: met when the figure + 2 SE is within the target, MISSED when the figure − 2 SE is above it, \
          else the side of the target the figure is on (with R = 300 the SE is about 9% of the figure).{}\n",
@@ -550,10 +550,10 @@ fn render_targets(o: &mut String, plan: &Plan, summaries: &[CaseSummary], target
 
     let _ = writeln!(
         o,
-        "## Rule::Optimal on the multi-sample path\n\n\
+        "## misalloc::Strategy::Optimal on the multi-sample path\n\n\
          Adaptive multi-sample balance estimator (eq. 12): batches of {} samples with counts from plan_batch \
          (no minimum per technique), every sample through record_batch, update after each batch, the batch \
-         estimates combined by RunningEstimate. {common} The state learns Rule::Optimal's gradient from the \
+         estimates combined by RunningEstimate. {common} The state learns misalloc::Strategy::Optimal's gradient from the \
          pooled batch, which stands in for draws from q_α (exact when the counts are proportional to α; here \
          they are rounded to integers). exact: V1 of this estimator (eq. 13) at optimal's exact α, which is the \
          one-sample optimum, not the multi-sample one.\n",
@@ -592,7 +592,7 @@ pub fn targets_csv(plan: &Plan, targets: &[TargetRow]) -> String {
     for r in targets {
         for (k, rule) in TARGET_RULES.iter().enumerate() {
             for (estimator, cells) in [("OneSample", &r.one_sample), ("MultiBalance", &r.multi_sample)] {
-                let target = if *rule == misalloc::Rule::Optimal && estimator == "OneSample" {
+                let target = if *rule == misalloc::Strategy::Optimal && estimator == "OneSample" {
                     format!("{}", r.setting.target)
                 } else {
                     String::new()

@@ -46,7 +46,7 @@ impl Setup {
 
     /// The configuration every state uses.
     pub fn config(&self) -> Config<3> {
-        Config::new(self.rule).costs(spec::COSTS)
+        Config::new(self.rule).with_costs(spec::COSTS)
     }
 
     /// The total number of samples.
@@ -126,7 +126,7 @@ pub fn merged(setup: &Setup, mode: Mode) -> Result<Outcome, Error> {
     let mut round_alpha = Vec::new();
     for round in 0..setup.rounds {
         round_alpha.push(*global.alpha());
-        let snapshot = global;
+        let snapshot = global.clone();
         let chunks: Vec<SampleAllocator<3>> = match mode {
             Mode::Parallel => (0..setup.chunks)
                 .into_par_iter()

@@ -144,7 +144,7 @@ pub fn estimate<F: FuzzFloat>(e: &Estimate<F>) {
 pub fn allocator<const N: usize, F: FuzzFloat>(s: &SampleAllocator<N, F>) {
     let config = s.config();
     assert!(config.validate().is_ok(), "a live state holds an invalid config");
-    mixture(s.mixture(), config.get_floor());
+    mixture(s.mixture(), config.floor());
     assert_eq!(s.alpha(), s.mixture().as_array());
     let samples = s.samples();
     for (i, n) in samples.iter().enumerate() {
@@ -259,12 +259,17 @@ pub fn alpha_config_bits<const N: usize, F: FuzzFloat>(s: &SampleAllocator<N, F>
 fn config_bits<const N: usize, F: FuzzFloat>(s: &SampleAllocator<N, F>) -> u64 {
     let config = s.config();
     let mut h = Bits::new();
-    for &c in config.get_costs() {
+    for &c in config.costs() {
         h.float(c);
     }
-    h.float(config.get_floor())
-        .word(config.get_warmup())
-        .word(config.get_rule() as u64)
+    h.float(config.floor())
+        .word(u64::from(config.warmup().samples()))
+        .word(
+            misalloc::Strategy::ALL
+                .iter()
+                .position(|s| *s == config.strategy())
+                .unwrap_or(0) as u64,
+        )
         .word(u64::from(s.is_frozen()));
     h.finish()
 }
@@ -331,7 +336,7 @@ impl<const N: usize, F: FuzzFloat> Snapshot<N, F> {
     /// Takes the snapshot.
     pub fn of(s: &SampleAllocator<N, F>) -> Self {
         Snapshot {
-            state: *s,
+            state: s.clone(),
             bits: allocator_bits(s),
             alpha_config: alpha_config_bits(s),
         }

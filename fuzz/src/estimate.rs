@@ -22,7 +22,7 @@ use crate::float::FuzzFloat;
 use crate::input::{self, first, Encoder};
 use crate::ops::{batch_checked, batch_record_checked, record_checked, CheckedBatch, Tracked};
 use arbitrary::{Arbitrary, Result, Unstructured};
-use misalloc::{one_sample_balance, Batch, Config, Error, Estimate, Mixture, Rule, RunningEstimate, SampleAllocator};
+use misalloc::{one_sample_balance, Batch, Config, Error, Estimate, Mixture, RunningEstimate, SampleAllocator};
 
 /// The most steps one input runs.
 pub const MAX_STEPS: usize = 512;
@@ -52,7 +52,7 @@ pub struct EstimateInput<F: FuzzFloat = f64> {
     /// Floor of the mixture and of the allocator (invalid: none / default).
     pub floor: F,
     /// The allocator's rule.
-    pub rule: Rule,
+    pub rule: misalloc::Strategy,
     /// The first batch's planned counts.
     pub plan: [u32; 8],
     /// The steps.
@@ -165,7 +165,7 @@ pub fn run<F: FuzzFloat>(input: &EstimateInput<F>) {
 
 /// A running estimate with the range of the values added to it, to check that
 /// the combination is a weighted mean.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct Combined<F: FuzzFloat> {
     run: RunningEstimate<F>,
     lo: f64,
@@ -176,7 +176,7 @@ struct Combined<F: FuzzFloat> {
 impl<F: FuzzFloat> Combined<F> {
     fn new() -> Self {
         Combined {
-            run: RunningEstimate::empty(),
+            run: RunningEstimate::new(),
             lo: f64::INFINITY,
             hi: f64::NEG_INFINITY,
             samples: 0,
@@ -213,7 +213,7 @@ impl<F: FuzzFloat> Combined<F> {
     /// negative standard error, or no samples; `Overflow` otherwise possible;
     /// an error changes nothing.
     fn add(&mut self, est: &Estimate<F>) {
-        let before = *self;
+        let before = self.clone();
         let bits = check::running_estimate_bits(&self.run);
         let result = self.run.add(est);
         let invalid = !(est.value.is_finite() && est.standard_error >= F::ZERO && est.samples > 0);
@@ -239,7 +239,7 @@ impl<F: FuzzFloat> Combined<F> {
     }
 
     fn merge(&mut self, other: &Combined<F>) {
-        let before = *self;
+        let before = self.clone();
         let bits = check::running_estimate_bits(&self.run);
         let other_bits = check::running_estimate_bits(&other.run);
         let result = self.run.merge(&other.run);
@@ -299,16 +299,16 @@ pub fn one_sample_balance_checked<const N: usize, F: FuzzFloat>(
 
 fn run_n<const N: usize, F: FuzzFloat>(input: &EstimateInput<F>) {
     let weights: [F; N] = first(&input.weights);
-    let base = crate::laws::from_weights_checked(weights).unwrap_or_else(|_| Mixture::uniform());
+    let base = crate::laws::from_weights_checked(weights).unwrap_or_else(|_| Mixture::equal());
     let mixture = crate::laws::with_floor_checked(&base, input.floor).unwrap_or(base);
     let config = Config::<N, F>::new(input.rule);
-    let config = if config.floor(input.floor).validate().is_ok() {
-        config.floor(input.floor)
+    let config = if config.with_floor(input.floor).validate().is_ok() {
+        config.with_floor(input.floor)
     } else {
         config
     };
     let mut state = Tracked::new(SampleAllocator::new(config).expect("valid configuration"));
-    let mut batch = CheckedBatch::new(Batch::with_plan(first(&input.plan)));
+    let mut batch = CheckedBatch::new(Batch::new(first(&input.plan)));
     let mut runs = [Combined::<F>::new(), Combined::<F>::new()];
     for step in &input.steps {
         match *step {
@@ -330,10 +330,10 @@ fn run_n<const N: usize, F: FuzzFloat>(input: &EstimateInput<F>) {
                 if let Ok(e) = batch.batch.equal_weights() {
                     runs[1].add(&e);
                 }
-                batch = CheckedBatch::new(Batch::with_plan(first(&plan)));
+                batch = CheckedBatch::new(Batch::new(first(&plan)));
             }
             Step::Merge(own) => {
-                let other = if own { runs[0] } else { runs[1] };
+                let other = if own { runs[0].clone() } else { runs[1].clone() };
                 runs[0].merge(&other);
             }
             Step::AddOneSample => {

@@ -38,7 +38,6 @@
 
 use crate::float::{lit, FuzzFloat};
 use arbitrary::{Arbitrary, Result, Unstructured};
-use misalloc::Rule;
 
 /// The edge cases a `f64` [`Num`] can name with one byte
 /// ([`FuzzFloat::SPECIAL`] of each type).
@@ -104,9 +103,9 @@ pub fn special_count<F: FuzzFloat>(b: u8, first: u8) -> Option<u32> {
     F::SPECIAL_COUNTS.get(k).copied()
 }
 
-/// A rule: byte modulo 6.
-pub fn rule(u: &mut Unstructured) -> Result<Rule> {
-    Ok(Rule::ALL[usize::from(byte(u)?) % Rule::ALL.len()])
+/// A strategy (a rule, or the optimal mixture): byte modulo 7.
+pub fn rule(u: &mut Unstructured) -> Result<misalloc::Strategy> {
+    Ok(misalloc::Strategy::ALL[usize::from(byte(u)?) % misalloc::Strategy::ALL.len()])
 }
 
 /// A technique index for `n` techniques: bytes below 128 are taken modulo `n`
@@ -251,8 +250,8 @@ impl Encoder {
     }
 
     /// A rule.
-    pub fn rule(&mut self, r: Rule) -> &mut Self {
-        let k = Rule::ALL.iter().position(|x| *x == r).unwrap_or(0);
+    pub fn rule(&mut self, r: misalloc::Strategy) -> &mut Self {
+        let k = misalloc::Strategy::ALL.iter().position(|x| *x == r).unwrap_or(0);
         self.u8(k as u8)
     }
 

@@ -203,7 +203,7 @@ pub fn sequence_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, steps: 
     assert!(seq.mixture() == m);
     let mut counts = [0u64; N];
     for t in 1..=u64::from(steps) {
-        let mut twin = seq;
+        let mut twin = seq.clone();
         let i = seq.next_technique();
         if t <= 16 {
             assert_eq!(twin.next(), Some(i), "Iterator::next differs from next_technique");

@@ -126,7 +126,7 @@ pub fn run<F: FuzzFloat>(input: &MixtureInput<F>) {
 }
 
 fn run_n<const N: usize, F: FuzzFloat>(input: &MixtureInput<F>) {
-    let equal = Mixture::<N, F>::uniform();
+    let equal = Mixture::<N, F>::equal();
     // fl(1/N) is within u of 1/N: at least 1/N · (1 − ε).
     let below = F::ONE / F::from_usize(N) * (F::ONE - F::EPSILON);
     crate::check::mixture(&equal, below);

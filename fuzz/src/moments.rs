@@ -54,7 +54,7 @@ impl<F: FuzzFloat> MomentsInput<F> {
 /// possibly for a sum of squares that would pass `MAX / 2`); an error changes
 /// nothing; `pushed` agrees with `push` and changes nothing.
 fn push_checked<F: FuzzFloat>(r: &mut RunningMoments<F>, x: F) -> bool {
-    let before = *r;
+    let before = r.clone();
     let bits = check::running_bits(r);
     let pure = r.pushed(x);
     assert_eq!(check::running_bits(r), bits, "pushed changed self");
@@ -87,7 +87,7 @@ fn push_checked<F: FuzzFloat>(r: &mut RunningMoments<F>, x: F) -> bool {
 /// `merge`: counts add; merging an empty accumulator (either way round) is the
 /// identity, bit for bit; an error (`Overflow`) changes nothing.
 fn merge_checked<F: FuzzFloat>(a: &mut RunningMoments<F>, b: &RunningMoments<F>) -> bool {
-    let before = *a;
+    let before = a.clone();
     let bits = check::running_bits(a);
     let pure = a.merged(b);
     let result = a.merge(b);
@@ -124,10 +124,10 @@ fn rounding<F: FuzzFloat>(k: f64, n: f64, scale: f64) -> f64 {
 
 /// Runs a `moments` input.
 pub fn run<F: FuzzFloat>(input: &MomentsInput<F>) {
-    let mut all = RunningMoments::<F>::empty();
-    let mut parts = [RunningMoments::<F>::empty(); 4];
-    let mut acc = TechniqueAccumulator::<F>::empty();
-    let mut acc_parts = [TechniqueAccumulator::<F>::empty(); 4];
+    let mut all = RunningMoments::<F>::new();
+    let mut parts: [RunningMoments<F>; 4] = core::array::from_fn(|_| RunningMoments::new());
+    let mut acc = TechniqueAccumulator::<F>::new();
+    let mut acc_parts: [TechniqueAccumulator<F>; 4] = core::array::from_fn(|_| TechniqueAccumulator::new());
     let mut clean = true;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for &(x, y, p) in &input.values {
@@ -148,7 +148,7 @@ pub fn run<F: FuzzFloat>(input: &MomentsInput<F>) {
             );
         }
         for t in [&mut acc, &mut acc_parts[p]] {
-            let before = *t;
+            let before = t.clone();
             match t.pushed(x, y) {
                 Ok(next) => {
                     assert_eq!(next.count(), before.count() + 1);
@@ -164,11 +164,11 @@ pub fn run<F: FuzzFloat>(input: &MomentsInput<F>) {
         }
     }
     // Merge the parts in order and compare with the single pass.
-    let mut merged = RunningMoments::<F>::empty();
+    let mut merged = RunningMoments::<F>::new();
     for part in &parts {
         clean &= merge_checked(&mut merged, part);
     }
-    let mut acc_merged = TechniqueAccumulator::<F>::empty();
+    let mut acc_merged = TechniqueAccumulator::<F>::new();
     for part in &acc_parts {
         match acc_merged.merged(part) {
             Ok(next) => {

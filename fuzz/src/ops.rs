@@ -18,8 +18,8 @@ use crate::laws;
 use crate::rng::SplitMix;
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{
-    allocate, one_sample_balance, Batch, Config, Error, Mixture, Rule, RunningMoments, SampleAllocator,
-    TechniqueMoments, Update,
+    allocate, one_sample_balance, Batch, Config, Error, Mixture, RunningMoments, SampleAllocator, TechniqueMoments,
+    Update,
 };
 use rand_core::Rng;
 
@@ -30,7 +30,7 @@ pub const MAX_OPS: usize = 512;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConfigIn<F: FuzzFloat = f64> {
     /// The rule.
-    pub rule: Rule,
+    pub rule: misalloc::Strategy,
     /// Costs (first N used), [`input::pos`]-coded.
     pub costs: [F; 8],
     /// Floor, [`input::frac`]-coded.
@@ -364,32 +364,46 @@ pub fn run<F: FuzzFloat>(input: &OpsInput<F>) {
     }
 }
 
-/// The configuration, or the error `SampleAllocator::new` must give for it:
-/// the first bad cost, then the floor, then the warm-up.
-fn config<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> (Config<N, F>, Option<Error>) {
+/// The configuration, or the error it must be refused with: an invalid
+/// warm-up by `Warmup::try_from` (the configuration then keeps the default
+/// warm-up), then the first bad cost, then the floor, by `Config::validate`
+/// and `SampleAllocator::new`.
+fn config<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> (Config<N, F>, Option<Error>, Option<Error>) {
     let costs: [F; N] = first(&c.costs);
-    let config = Config::<N, F>::new(c.rule).costs(costs).floor(c.floor).warmup(c.warmup);
+    let warmup = misalloc::Warmup::try_from(c.warmup);
+    let valid_warmup = (2..=u64::from(u16::MAX)).contains(&c.warmup);
+    assert_eq!(warmup.is_ok(), valid_warmup, "Warmup::try_from({})", c.warmup);
+    if let Ok(w) = warmup {
+        assert_eq!(u64::from(w.samples()), c.warmup);
+    } else {
+        assert_eq!(warmup, Err(Error::InvalidWarmup));
+    }
+    let config = Config::<N, F>::new(c.rule)
+        .with_costs(costs)
+        .with_floor(c.floor)
+        .with_warmup(warmup.unwrap_or_default());
     let expected = if let Some(technique) = costs.iter().position(|x| !(x.is_finite() && *x > F::ZERO)) {
         Some(Error::InvalidCost { technique })
     } else if !check::floor_valid(N, c.floor) {
         Some(Error::InvalidFloor)
-    } else if !(2..=u64::from(u16::MAX)).contains(&c.warmup) {
-        Some(Error::InvalidWarmup)
     } else {
         None
     };
-    (config, expected)
+    (config, expected, warmup.err())
 }
 
 /// A state for the configuration, or (if it is invalid, which `new` must
 /// report exactly) the default configuration for its rule.
 fn build<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> Tracked<N, F> {
-    let (config, expected) = config::<N, F>(c);
+    let (config, expected, warmup_error) = config::<N, F>(c);
     assert_eq!(config.validate().err(), expected, "Config::validate for {c:?}");
-    let state = match (SampleAllocator::new(config), expected) {
+    let state = match (SampleAllocator::new(config), expected.or(warmup_error)) {
         (Ok(s), None) => s,
         (Err(e), Some(want)) => {
             assert_eq!(e, want, "SampleAllocator::new for {c:?}");
+            SampleAllocator::new(Config::new(c.rule)).expect("the default configuration is valid")
+        }
+        (Ok(_), Some(Error::InvalidWarmup)) => {
             SampleAllocator::new(Config::new(c.rule)).expect("the default configuration is valid")
         }
         (r, want) => panic!("SampleAllocator::new for {c:?}: {r:?}, expected error {want:?}"),
@@ -398,7 +412,7 @@ fn build<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> Tracked<N, F> {
     assert_eq!(fresh.mis.samples(), [0; N]);
     assert!(fresh.mis.estimate().is_none());
     assert!(!fresh.mis.is_frozen());
-    assert_eq!(fresh.mis.alpha(), Mixture::<N, F>::uniform().as_array());
+    assert_eq!(fresh.mis.alpha(), Mixture::<N, F>::equal().as_array());
     fresh.check();
     fresh
 }
@@ -407,7 +421,7 @@ fn build<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> Tracked<N, F> {
 /// `record` accepted, pushed (and merged, and reset) exactly as the crate
 /// documents its running one-sample estimate, so that the estimate can be
 /// checked bit for bit and a refusal with `Overflow` attributed to its cause.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Tracked<const N: usize, F: FuzzFloat> {
     /// The state.
     pub mis: SampleAllocator<N, F>,
@@ -421,7 +435,7 @@ impl<const N: usize, F: FuzzFloat> Tracked<N, F> {
         assert!(mis.estimate().is_none(), "a new state has an estimate");
         Tracked {
             mis,
-            one_sample: RunningMoments::empty(),
+            one_sample: RunningMoments::new(),
         }
     }
 
@@ -469,7 +483,7 @@ impl Stratum {
 
 /// A batch and, per technique, the reference sums of what it recorded, to
 /// check the values of both estimators (paper eqs. 12 and 19).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct CheckedBatch<const N: usize, F: FuzzFloat> {
     /// The batch.
     pub batch: Batch<N, F>,
@@ -554,7 +568,7 @@ impl<const N: usize, F: FuzzFloat> World<N, F> {
 fn run_n<const N: usize, F: FuzzFloat>(input: &OpsInput<F>) {
     let main = build::<N, F>(&input.main);
     let mut w = World::<N, F> {
-        main,
+        main: main.clone(),
         other: build::<N, F>(&input.other),
         main_config: input.main,
         other_config: input.other,
@@ -603,10 +617,10 @@ fn apply<const N: usize, F: FuzzFloat>(w: &mut World<N, F>, op: &Op<F>) {
         Op::Update(who) => update_checked(&mut w.state(who).mis),
         Op::Freeze(who) => {
             let s = &mut w.state(who).mis;
-            let before = *s;
+            let before = s.clone();
             s.freeze();
             assert!(s.is_frozen());
-            let mut back = *s;
+            let mut back = s.clone();
             if !before.is_frozen() {
                 back.unfreeze();
             }
@@ -615,10 +629,10 @@ fn apply<const N: usize, F: FuzzFloat>(w: &mut World<N, F>, op: &Op<F>) {
         }
         Op::Unfreeze(who) => {
             let s = &mut w.state(who).mis;
-            let before = *s;
+            let before = s.clone();
             s.unfreeze();
             assert!(!s.is_frozen());
-            let mut back = *s;
+            let mut back = s.clone();
             if before.is_frozen() {
                 back.freeze();
             }
@@ -639,14 +653,14 @@ fn apply<const N: usize, F: FuzzFloat>(w: &mut World<N, F>, op: &Op<F>) {
             assert_eq!(w.main.mis.sample_budget(budget, min), counts);
         }
         Op::CostBudget(budget) => {
-            let r = laws::cost_budget_checked(w.main.mis.mixture(), w.main.mis.config().get_costs(), budget);
+            let r = laws::cost_budget_checked(w.main.mis.mixture(), w.main.mis.config().costs(), budget);
             assert_eq!(w.main.mis.cost_budget(budget), r);
         }
         Op::Merge(kind) => match kind {
             MergeKind::MainFromOther => merge_checked(&mut w.main, &w.other.clone()),
             MergeKind::OtherFromMain => merge_checked(&mut w.other, &w.main.clone()),
             MergeKind::MainFromItself => {
-                let copy = w.main;
+                let copy = w.main.clone();
                 merge_checked(&mut w.main, &copy);
             }
         },
@@ -679,15 +693,15 @@ fn apply<const N: usize, F: FuzzFloat>(w: &mut World<N, F>, op: &Op<F>) {
 /// Any error leaves the state bit for bit as it was.
 pub fn record_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, technique: usize, f: F, pdfs: &[F; N]) {
     let snap = Snapshot::of(&s.mis);
-    let before = *snap.state();
+    let before = snap.state().clone();
     let result = s.mis.record(technique, f, pdfs);
-    let mut twin = before;
+    let mut twin = before.clone();
     let learned = twin.learn(technique, f, pdfs);
     let what = || {
         format!(
             "record({technique}, {f:e}, {pdfs:?}) at α {:?} ({:?})",
             before.alpha(),
-            before.config().get_rule()
+            before.config().strategy()
         )
     };
     if let Some(e) = check::sample_error(technique, f, pdfs) {
@@ -757,7 +771,7 @@ pub fn record_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, techn
 
 /// `learn`: as `record` without the one-sample estimate (no
 /// `ZeroMixtureDensity`): `Overflow` only when the technique's accumulator
-/// overflows, or, under `Rule::Optimal`, whose gradient window takes the
+/// overflows, or, under `misalloc::Strategy::Optimal`, whose gradient window takes the
 /// contribution `f / q_α`, when that is beyond `MAX_ABS` (the error `record`
 /// gives it).
 pub fn learn_checked<const N: usize, F: FuzzFloat>(
@@ -773,7 +787,7 @@ pub fn learn_checked<const N: usize, F: FuzzFloat>(
         format!(
             "learn({technique}, {f:e}, {pdfs:?}) at α {:?} ({:?})",
             snap.state().alpha(),
-            snap.state().config().get_rule()
+            snap.state().config().strategy()
         )
     };
     match (model, result) {
@@ -814,7 +828,8 @@ fn refusal_documented<const N: usize, F: FuzzFloat>(
     pdfs: &[F; N],
 ) -> bool {
     check::learning_overflows(s, technique, f, pdfs)
-        || (s.config().get_rule() == Rule::Optimal && Contribution::of(s.mixture(), f, pdfs).allows_overflow())
+        || (s.config().strategy() == misalloc::Strategy::Optimal
+            && Contribution::of(s.mixture(), f, pdfs).allows_overflow())
 }
 
 /// `record_batch`: both the state and the batch learn the sample, or neither
@@ -828,7 +843,7 @@ pub fn record_batch_checked<const N: usize, F: FuzzFloat>(
     pdfs: &[F; N],
 ) {
     let snap = Snapshot::of(s);
-    let batch_before = tracked.batch;
+    let batch_before = tracked.batch.clone();
     let batch_bits = check::batch_bits(&tracked.batch);
     let model = check::sample_error(technique, f, pdfs);
     let result = s.record_batch(&mut tracked.batch, technique, f, pdfs);
@@ -837,7 +852,7 @@ pub fn record_batch_checked<const N: usize, F: FuzzFloat>(
         format!(
             "record_batch({technique}, {f:e}, {pdfs:?}) at α {:?} ({:?}), plan {:?}",
             before.alpha(),
-            before.config().get_rule(),
+            before.config().strategy(),
             batch_before.planned()
         )
     };
@@ -873,7 +888,7 @@ pub fn record_batch_checked<const N: usize, F: FuzzFloat>(
                     assert!(batch_before.recorded(technique) >= u64::from(batch_before.planned()[technique]));
                 }
                 Error::Overflow => {
-                    let mut alone = batch_before;
+                    let mut alone = batch_before.clone();
                     let batch_refuses = alone.record(technique, f, pdfs) == Err(Error::Overflow);
                     assert!(
                         batch_refuses || refusal_documented(snap.state(), technique, f, pdfs),
@@ -895,7 +910,7 @@ pub fn batch_record_checked<const N: usize, F: FuzzFloat>(
     f: F,
     pdfs: &[F; N],
 ) {
-    let before = tracked.batch;
+    let before = tracked.batch.clone();
     let bits = check::batch_bits(&before);
     let model = check::sample_error(technique, f, pdfs);
     let result = tracked.batch.record(technique, f, pdfs);
@@ -990,12 +1005,12 @@ pub fn batch_checked<const N: usize, F: FuzzFloat>(tracked: &CheckedBatch<N, F>)
 /// way on accumulated moments. Only α ever changes.
 pub fn update_checked<const N: usize, F: FuzzFloat>(s: &mut SampleAllocator<N, F>) {
     let snap = Snapshot::of(s);
-    let before = *s;
+    let before = s.clone();
     let result = s.update();
     let config = before.config();
     let warm = (0..N).all(|i| {
         let t = before.technique(i).expect("in range");
-        t.count() >= config.get_warmup() && t.moments().is_some()
+        t.count() >= u64::from(config.warmup().samples()) && t.moments().is_some()
     });
     if before.is_frozen() {
         assert_eq!(result, Update::Frozen);
@@ -1008,7 +1023,7 @@ pub fn update_checked<const N: usize, F: FuzzFloat>(s: &mut SampleAllocator<N, F
             Update::WarmingUp,
             "samples {:?}, warm-up {}",
             before.samples(),
-            config.get_warmup()
+            config.warmup().samples()
         );
         snap.assert_unchanged(s, "warming-up update");
         return;
@@ -1017,13 +1032,13 @@ pub fn update_checked<const N: usize, F: FuzzFloat>(s: &mut SampleAllocator<N, F
     for m in &moments {
         check::moments_valid(m);
     }
-    if config.get_rule() == Rule::Optimal {
+    if config.strategy() == misalloc::Strategy::Optimal {
         // Its step depends on the gradient window, which is not readable: the
         // outcome is a valid α that only α (and the hidden window) changed, or
         // no change at all; a second update finds the window empty.
         match result {
             Update::Updated => {
-                check::mixture(s.mixture(), config.get_floor());
+                check::mixture(s.mixture(), config.floor());
                 for i in 0..N {
                     assert!(s.technique(i) == before.technique(i), "update changed accumulator {i}");
                 }
@@ -1036,7 +1051,10 @@ pub fn update_checked<const N: usize, F: FuzzFloat>(s: &mut SampleAllocator<N, F
         }
         return;
     }
-    let expected = allocate(config.get_rule(), &moments, config.get_costs(), config.get_floor());
+    let misalloc::Strategy::Rule(rule) = config.strategy() else {
+        unreachable!("the optimal strategy returned above")
+    };
+    let expected = allocate(rule, &moments, config.costs(), config.floor());
     match expected {
         Ok(m) => {
             assert_eq!(result, Update::Updated);

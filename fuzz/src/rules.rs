@@ -125,8 +125,6 @@ pub fn documented_weight<F: FuzzFloat>(rule: Rule, m: &TechniqueMoments<F>, c: F
         Rule::SigmaEq => non_negative(m.sigma_eq)? / c.sqrt(),
         Rule::MEq | Rule::MEqEfficient => non_negative(m.m_eq)? / c.sqrt(),
         Rule::InverseSecondMoment => reciprocal(non_negative(m.second_moment)?),
-        // Not a function of moments; `allocate_checked` expects RequiresSamples.
-        Rule::Optimal => F::ONE,
     })
 }
 
@@ -173,8 +171,6 @@ pub fn allocate_checked<const N: usize, F: FuzzFloat>(
         Some(Error::InvalidFloor)
     } else if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > F::ZERO)) {
         Some(Error::InvalidCost { technique })
-    } else if rule == Rule::Optimal {
-        Some(Error::RequiresSamples)
     } else {
         let bad = (0..N).find(|&i| {
             let m = &moments[i];
@@ -420,8 +416,8 @@ pub fn optimal_step_checked<const N: usize, F: FuzzFloat>(
 ) {
     let gradient: [F; N] = core::array::from_fn(|i| moments[i].second_moment);
     let mu = moments.first().map_or(F::ZERO, |m| m.mu);
-    let shares = Mixture::from_weights(core::array::from_fn(|i| moments[i].m_eq)).unwrap_or(Mixture::uniform());
-    for start in [Mixture::<N, F>::uniform(), shares] {
+    let shares = Mixture::from_weights(core::array::from_fn(|i| moments[i].m_eq)).unwrap_or(Mixture::equal());
+    for start in [Mixture::<N, F>::equal(), shares] {
         let result = optimal_step(&start, &gradient, mu, costs, floor);
         let again = optimal_step(&start, &gradient, mu, costs, floor);
         assert_eq!(bits(result), bits(again), "optimal_step is not deterministic");

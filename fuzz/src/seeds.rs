@@ -53,9 +53,9 @@ fn pad(x: &[f64]) -> [f64; 8] {
     out
 }
 
-fn config(rule: Rule, costs: &[f64], floor: f64, warmup: u64) -> ConfigIn {
+fn config(rule: impl Into<misalloc::Strategy>, costs: &[f64], floor: f64, warmup: u64) -> ConfigIn {
     ConfigIn {
-        rule,
+        rule: rule.into(),
         costs: pad(costs),
         floor,
         warmup,
@@ -553,7 +553,7 @@ fn estimate_seeds() -> Vec<Seed> {
                 n: 2,
                 weights: pad(&[1.0, 1.0]),
                 floor: 0.0,
-                rule: Rule::MEq,
+                rule: Rule::MEq.into(),
                 plan: plan(&[1, 1]),
                 steps: doc_batch,
             },
@@ -565,7 +565,7 @@ fn estimate_seeds() -> Vec<Seed> {
                 n: 1,
                 weights: pad(&[1.0]),
                 floor: 0.0,
-                rule: Rule::Equal,
+                rule: Rule::Equal.into(),
                 plan: plan(&[0]),
                 steps: bad_estimates,
             },
@@ -577,7 +577,7 @@ fn estimate_seeds() -> Vec<Seed> {
                 n: 3,
                 weights: pad(&[1.0, 1.0, 0.0]),
                 floor: 0.0,
-                rule: Rule::InverseSecondMoment,
+                rule: Rule::InverseSecondMoment.into(),
                 plan: plan(&[1, 1, 2]),
                 steps: samples_edge,
             },
@@ -727,9 +727,9 @@ fn pad32(x: &[f32]) -> [f32; 8] {
     out
 }
 
-fn config32(rule: Rule, costs: &[f32], floor: f32, warmup: u64) -> ConfigIn<f32> {
+fn config32(rule: impl Into<misalloc::Strategy>, costs: &[f32], floor: f32, warmup: u64) -> ConfigIn<f32> {
     ConfigIn {
-        rule,
+        rule: rule.into(),
         costs: pad32(costs),
         floor,
         warmup,
@@ -1039,8 +1039,8 @@ fn ops_seeds_f32() -> Vec<Seed> {
             "optimal_n2",
             OpsInput {
                 n: 2,
-                main: config32(Rule::Optimal, &[1.0, 3.0], 0.05, 4),
-                other: config32(Rule::Optimal, &[1.0, 3.0], 0.05, 4),
+                main: config32(misalloc::Strategy::Optimal, &[1.0, 3.0], 0.05, 4),
+                other: config32(misalloc::Strategy::Optimal, &[1.0, 3.0], 0.05, 4),
                 ops: optimal,
             },
         ),
@@ -1250,7 +1250,7 @@ fn estimate_seeds_f32() -> Vec<Seed> {
                 n: 2,
                 weights: pad32(&[1.0, 1.0]),
                 floor: 0.0,
-                rule: Rule::MEq,
+                rule: Rule::MEq.into(),
                 plan: plan(&[1, 1]),
                 steps: doc_batch,
             },
@@ -1262,7 +1262,7 @@ fn estimate_seeds_f32() -> Vec<Seed> {
                 n: 1,
                 weights: pad32(&[1.0]),
                 floor: 0.0,
-                rule: Rule::Equal,
+                rule: Rule::Equal.into(),
                 plan: plan(&[0]),
                 steps: bad_estimates,
             },
@@ -1274,7 +1274,7 @@ fn estimate_seeds_f32() -> Vec<Seed> {
                 n: 3,
                 weights: pad32(&[1.0, 1.0, 0.0]),
                 floor: 0.0,
-                rule: Rule::InverseSecondMoment,
+                rule: Rule::InverseSecondMoment.into(),
                 plan: plan(&[1, 1, 2]),
                 steps: samples_edge,
             },

@@ -1,4 +1,4 @@
-//! Rule::Optimal's realised-variance measurement against its targets, shared by `examples/optimal.rs`, `examples/paper` and
+//! misalloc::Strategy::Optimal's realised-variance measurement against its targets, shared by `examples/optimal.rs`, `examples/paper` and
 //! `tests/optimal.rs`: realised `N·Var` at `N = 10⁴` samples, warm-up included,
 //! over seeded runs of a SPEC example, of the adaptive one-sample estimator
 //! ([`measure`]) and of the adaptive multi-sample balance estimator
@@ -7,7 +7,7 @@
 #![allow(dead_code)]
 
 use super::spec::{self, Example};
-use misalloc::{unit_interval, Config, Rule, RunningEstimate, SampleAllocator};
+use misalloc::{unit_interval, Config, RunningEstimate, SampleAllocator, Strategy};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
 
@@ -31,18 +31,18 @@ pub struct Measured {
 }
 
 /// Runs `runs` adaptive one-sample runs of `example` under `rule` (seeds 0, 1, …).
-pub fn measure(example: Example, rule: Rule, costs: [f64; 3], runs: u64) -> Measured {
+pub fn measure(example: Example, rule: Strategy, costs: [f64; 3], runs: u64) -> Measured {
     measure_from(example, rule, costs, 0, runs)
 }
 
 /// [`measure`] with the seeds of runs `first, first + 1, …`: every rule sees
 /// the same seeds, so rules are compared on the same random numbers.
-pub fn measure_from(example: Example, rule: Rule, costs: [f64; 3], first: u64, runs: u64) -> Measured {
+pub fn measure_from(example: Example, rule: Strategy, costs: [f64; 3], first: u64, runs: u64) -> Measured {
     let mut estimates = Vec::with_capacity(runs as usize);
     let mut cost_total = 0.0;
     for seed in first..first + runs {
         let mut rng = XorShiftRng::seed_from_u64(0x6_0000 + seed);
-        let config = Config::new(rule).costs(costs).floor(FLOOR);
+        let config = Config::new(rule).with_costs(costs).with_floor(FLOOR);
         let mut mis = SampleAllocator::<3>::new(config).expect("valid config");
         let mut spent = 0.0;
         for step in 1..=SAMPLES {
@@ -64,16 +64,16 @@ pub fn measure_from(example: Example, rule: Rule, costs: [f64; 3], first: u64, r
 /// of [`BATCH`] samples with counts from `plan_batch` (no minimum per
 /// technique), every sample through `record_batch`, an `update` after each
 /// batch, and the batch balance estimates (eq. 12) combined by
-/// `RunningEstimate`. The state learns `Rule::Optimal`'s gradient from the
+/// `RunningEstimate`. The state learns `misalloc::Strategy::Optimal`'s gradient from the
 /// pooled batch, which stands in for draws from `q_α` (exact when the counts
 /// are proportional to `α`; rounded to integers here).
-pub fn measure_multi(example: Example, rule: Rule, costs: [f64; 3], first: u64, runs: u64) -> Measured {
+pub fn measure_multi(example: Example, rule: Strategy, costs: [f64; 3], first: u64, runs: u64) -> Measured {
     let mut estimates = Vec::with_capacity(runs as usize);
     let mut cost_total = 0.0;
     let total = SAMPLES as u32;
     for seed in first..first + runs {
         let mut rng = XorShiftRng::seed_from_u64(0x7_0000 + seed);
-        let config = Config::new(rule).costs(costs).floor(FLOOR);
+        let config = Config::new(rule).with_costs(costs).with_floor(FLOOR);
         let mut mis = SampleAllocator::<3>::new(config).expect("valid config");
         let mut balance = RunningEstimate::new();
         let (mut n, mut spent) = (0u32, 0.0);

@@ -390,7 +390,7 @@ pub fn v1_equal_weights(example: Example, alpha: &[f64; 3]) -> f64 {
 }
 
 /// Exact `G_i = ∫ f² p_i / q_α²` by quadrature: the gradient terms that
-/// `Rule::Optimal` estimates from samples (`∂J/∂α_i = −G_i`, `J = ∫ f²/q_α`).
+/// `misalloc::Strategy::Optimal` estimates from samples (`∂J/∂α_i = −G_i`, `J = ∫ f²/q_α`).
 /// The nodes and weights of [`integrate_domain`], all three integrals in one
 /// pass (so each node evaluates `f` and the pdfs once).
 pub fn optimal_gradient(example: Example, alpha: &[f64; 3]) -> [f64; 3] {
@@ -419,7 +419,7 @@ pub fn optimal_gradient(example: Example, alpha: &[f64; 3]) -> [f64; 3] {
 
 /// `steps` steps of `misalloc::optimal_step` with exact gradients
 /// ([`optimal_gradient`]) and exact `μ`, from equal α, no floor: the optimum
-/// `Rule::Optimal` aims at. Returns the last α and the objective
+/// `misalloc::Strategy::Optimal` aims at. Returns the last α and the objective
 /// `(Σ α_i c_i) · V1` at α before each step, with `V1 = J − μ²` and
 /// `J = Σ α_i G_i` (the same integral as [`v1_one_sample`]'s, from the gradient).
 /// With unit costs the objective is the one-sample `V1` itself.

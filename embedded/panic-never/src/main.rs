@@ -96,31 +96,39 @@ mod api {
         // Config and the allocator's hot path.
         let config = make(|| {
             Config::<3, F>::new(rule)
-                .costs(black_box([f(1.0), f(6.24), f(3.28)]))
-                .floor(f(0.01))
-                .warmup(black_box(4))
-                .rule(rule)
+                .with_costs(black_box([f(1.0), f(6.24), f(3.28)]))
+                .with_floor(f(0.01))
+                .with_warmup(misalloc::Warmup::new(black_box(4)).unwrap_or_default())
+                .with_warmup(misalloc::Warmup::try_from(black_box(4u64)).unwrap_or_default())
+                .with_strategy(rule)
         });
         keep(|| config.validate().is_ok());
         keep(|| {
             (
-                config.get_rule(),
-                config.get_costs(),
-                config.get_floor(),
-                config.get_warmup(),
+                config.strategy(),
+                config.costs(),
+                config.floor(),
+                config.warmup().samples(),
             )
         });
         let Ok(mut mis) = make(|| SampleAllocator::new(config)) else {
             return;
         };
-        let mut other = mis;
+        let mut other = mis.clone();
         keep(|| mis.record(technique, f(2.0), &pdfs()).ok());
         keep(|| mis.learn(black_box(0), f(1.5), &pdfs()).ok());
+        keep(|| {
+            (
+                mis.adapter().window(),
+                mis.adapter().window_count(),
+                mis.adapter().is_frozen(),
+            )
+        });
         keep(|| other.record(black_box(2), f(0.5), &pdfs()).ok());
         let mut batch = make(|| mis.plan_batch(black_box(64), black_box(2)));
         keep(|| mis.record_batch(&mut batch, technique, f(1.0), &pdfs()).ok());
-        for rule in Rule::ALL {
-            let config = make(|| config.rule(black_box(rule)));
+        for rule in misalloc::Strategy::ALL {
+            let config = make(|| config.with_strategy(black_box(rule)));
             if let Ok(mut state) = make(|| SampleAllocator::new(config)) {
                 keep(|| state.merge(black_box(&mis)).ok());
                 keep(|| state.update());
@@ -143,30 +151,30 @@ mod api {
 
         // The pure functions.
         let moments = make(|| core::array::from_fn::<_, 3, _>(|t| mis.moments(t).unwrap_or_default()));
-        keep(|| allocate(rule, black_box(&moments), config.get_costs(), f(0.01)).ok());
+        keep(|| allocate(rule, black_box(&moments), config.costs(), f(0.01)).ok());
         let Ok(mixture) = make(|| Mixture::<3, F>::from_weights(black_box([f(1.0), f(2.0), f(3.0)]))) else {
             return;
         };
         keep(|| mixture.with_floor(f(0.05)).ok());
         keep(|| (mixture.get(technique), mixture.density(&pdfs()), mixture.as_array()));
-        keep(|| Mixture::<3, F>::uniform());
+        keep(|| Mixture::<3, F>::equal());
         keep(|| one_sample_balance(&mixture, technique, f(1.0), &pdfs()).ok());
         keep(|| select(&mixture, f(0.7)));
         keep(|| select_rng(&mixture, &mut rng));
         keep(|| F::unit_interval(black_box(u64::MAX)));
         keep(|| sample_budget(&mixture, black_box(1000), black_box(10)));
-        keep(|| cost_budget(&mixture, config.get_costs(), f(1000.0)).ok());
-        keep(|| spent(&black_box([1, 2, 3]), config.get_costs()));
+        keep(|| cost_budget(&mixture, config.costs(), f(1000.0)).ok());
+        keep(|| spent(&black_box([1, 2, 3]), config.costs()));
 
         // Batches and estimates.
-        let mut batch = make(|| Batch::<3, F>::with_plan(black_box([2, 2, 2])));
+        let mut batch = make(|| Batch::<3, F>::new(black_box([2, 2, 2])));
         for t in 0..3 {
             keep(|| batch.record(black_box(t), f(1.0), &pdfs()).ok());
         }
         keep(|| (batch.planned(), batch.recorded(technique), batch.is_complete()));
         let balance = make(|| batch.balance());
         keep(|| batch.equal_weights().ok());
-        let mut run = make(RunningEstimate::<F>::empty);
+        let mut run = make(RunningEstimate::<F>::new);
         if let Ok(e) = balance {
             keep(|| run.add(&e).ok());
         }
@@ -178,20 +186,20 @@ mod api {
             }))
             .ok()
         });
-        let other_run = run;
+        let other_run = run.clone();
         keep(|| run.merge(&other_run).ok());
         keep(|| (run.estimate().map(|e| e.variance()), run.batches()));
 
         // Accumulators.
-        let mut moments = make(RunningMoments::<F>::empty);
+        let mut moments = make(RunningMoments::<F>::new);
         keep(|| moments.push(f(1.0)).ok());
         keep(|| moments.pushed(f(2.0)).ok());
-        let copy = moments;
+        let copy = moments.clone();
         keep(|| moments.merge(&copy).ok());
         keep(|| moments.merged(&copy).ok());
         keep(|| (moments.count(), moments.mean(), moments.sum_sq_dev()));
         keep(|| (moments.variance(), moments.mean_square(), moments.standard_error()));
-        let acc = make(TechniqueAccumulator::<F>::empty);
+        let acc = make(TechniqueAccumulator::<F>::new);
         let acc = make(|| acc.pushed(f(1.0), f(2.0)).unwrap_or(acc));
         keep(|| acc.merged(&acc).ok());
         keep(|| (acc.count(), acc.balance_stream(), acc.own_stream(), acc.moments()));

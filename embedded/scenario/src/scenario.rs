@@ -1,5 +1,5 @@
 //! A fixed, seeded adaptive sampling loop on SPEC Example 1, for every rule of
-//! `misalloc::Rule::ALL`, one-sample and multi-sample, in `f64` and `f32`,
+//! `misalloc::Strategy::ALL`, one-sample and multi-sample, in `f64` and `f32`,
 //! printing `α` and the estimates as raw bit patterns (hex).
 //!
 //! The firmware (`embedded/firmware`) and the host test
@@ -10,7 +10,7 @@
 
 use core::fmt::{self, Write};
 
-use misalloc::{Config, Float, Rule, RunningEstimate, SampleAllocator, TechniqueSequence};
+use misalloc::{Config, Float, RunningEstimate, SampleAllocator, TechniqueSequence};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
 
@@ -207,8 +207,11 @@ fn write_alpha<W: Write, F: Real>(out: &mut W, alpha: &[F; 3]) -> fmt::Result {
 pub fn run_type<W: Write, F: Real>(out: &mut W) -> fmt::Result {
     let example = Example1::<F>::new();
     let costs = COSTS.map(F::from_f64);
-    for (r, rule) in Rule::ALL.into_iter().enumerate() {
-        let config = Config::new(rule).costs(costs).floor(F::from_f64(0.01)).warmup(8);
+    for (r, rule) in misalloc::Strategy::ALL.into_iter().enumerate() {
+        let config = Config::new(rule)
+            .with_costs(costs)
+            .with_floor(F::from_f64(0.01))
+            .with_warmup(misalloc::Warmup::DEFAULT);
         let seed = SEED.wrapping_add(r as u64);
 
         // One-sample model: select by α, record, update every UPDATE_EVERY draws.
@@ -243,7 +246,7 @@ pub fn run_type<W: Write, F: Real>(out: &mut W) -> fmt::Result {
             Ok(mis) => mis,
             Err(_) => return out.write_str("config error\n"),
         };
-        let mut run = RunningEstimate::<F>::empty();
+        let mut run = RunningEstimate::<F>::new();
         let mut equal_weights = F::ZERO;
         let mut rejected = 0u32;
         for _ in 0..BATCHES {

@@ -105,8 +105,12 @@ fn pool<F: Real>() -> [Sample<F>; POOL] {
 fn measure<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
     let samples = pool::<F>();
     let get = |j: u32| &samples[j as usize % POOL];
-    let config = |rule| Config::new(rule).costs(COSTS.map(F::from_f64)).floor(F::from_f64(0.01));
-    let Ok(mut mis) = SampleAllocator::<3, F>::new(config(Rule::MEq)) else {
+    let config = |rule| {
+        Config::new(rule)
+            .with_costs(COSTS.map(F::from_f64))
+            .with_floor(F::from_f64(0.01))
+    };
+    let Ok(mut mis) = SampleAllocator::<3, F>::new(config(Rule::MEq.into())) else {
         return out.write_str("config error\n");
     };
     // Warm the state so that record takes its usual path.
@@ -127,7 +131,7 @@ fn measure<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
         touch,
     );
     writeln!(out, "{} record: {:.0} instructions", F::NAME, record)?;
-    let mut learner = mis;
+    let mut learner = mis.clone();
     let learn = clock.per_op(
         REPS,
         |j| {
@@ -149,7 +153,7 @@ fn measure<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
         },
     );
     writeln!(out, "{} select_rng: {:.0} instructions", F::NAME, select)?;
-    for rule in Rule::ALL {
+    for rule in misalloc::Strategy::ALL {
         let Ok(mut state) = SampleAllocator::<3, F>::new(config(rule)) else {
             return out.write_str("config error\n");
         };
@@ -158,19 +162,19 @@ fn measure<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
             let _ = state.record(s.technique, s.f, &s.pdfs);
         }
         // Every repetition updates a fresh copy of the warmed state: the first
-        // update of a state is the one a loop pays for (under Rule::Optimal a
+        // update of a state is the one a loop pays for (under misalloc::Strategy::Optimal a
         // second one finds an empty gradient window and returns at once). The
         // baseline makes the same copy, so its cost cancels.
         let warmed = state;
         let update = clock.per_op(
             UPDATE_REPS,
             |_| {
-                let mut copy = black_box(warmed);
+                let mut copy = black_box(warmed.clone());
                 black_box(copy.update());
                 black_box(&copy);
             },
             |_| {
-                let copy = black_box(warmed);
+                let copy = black_box(warmed.clone());
                 black_box(copy.is_frozen());
                 black_box(&copy);
             },
