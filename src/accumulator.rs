@@ -8,7 +8,7 @@ use crate::moments::TechniqueMoments;
 /// Running count, mean and sum of squared deviations of a stream of numbers.
 ///
 /// Updates follow Welford's recurrence (in `f32` with Kahan-compensated sums,
-/// see [`Float::Carry`]), merges the pairwise formula of Chan, Golub & LeVeque,
+/// the carry of each float type), merges the pairwise formula of Chan, Golub & LeVeque,
 /// so per-thread accumulators combine into the one a single sequential pass
 /// would give (within float rounding). Every stored field is
 /// finite: an update or merge that would overflow is refused with
@@ -170,6 +170,68 @@ impl<F: Float> RunningMoments<F> {
     }
 }
 
+/// The summation rule of a [`RunningMoments`] in each float type: plain
+/// Welford in `f64`; Welford with Kahan-compensated sums in `f32`, whose mean
+/// would otherwise stop following its stream after a few million values.
+pub trait Compensated: Sized {
+    /// What a [`crate::RunningMoments`] keeps beyond its mean and sum of
+    /// squared deviations: nothing (`()`) for `f64`; for `f32`, the rounding
+    /// errors of both running sums (Kahan compensation), without which an `f32`
+    /// mean stops following its stream after a few million values.
+    type Carry: Copy + core::fmt::Debug + Default + PartialEq + Send + Sync + 'static;
+    /// No carried error.
+    const NO_CARRY: Self::Carry;
+
+    /// One step of Welford's recurrence: the new `(mean, sum_sq_dev, carry)`
+    /// after value `x`, the `n`-th. For `f64` exactly
+    /// `mean + (x − mean)/n` and `sum_sq_dev + (x − mean)(x − mean')`; for
+    /// `f32` the same with the rounding error of each sum carried to the next step.
+    fn welford(mean: Self, sum_sq_dev: Self, carry: Self::Carry, x: Self, n: Self) -> (Self, Self, Self::Carry);
+
+    /// `(mean, sum_sq_dev)` with the carried errors folded in.
+    fn settle(mean: Self, sum_sq_dev: Self, carry: Self::Carry) -> (Self, Self);
+}
+
+impl Compensated for f64 {
+    type Carry = ();
+    const NO_CARRY: () = ();
+    fn welford(mean: Self, sum_sq_dev: Self, (): (), x: Self, n: Self) -> (Self, Self, ()) {
+        let delta = x - mean;
+        let next = mean + delta / n;
+        // Both factors have the sign of `delta`, so the increment is never negative.
+        (next, sum_sq_dev + delta * (x - next), ())
+    }
+    fn settle(mean: Self, sum_sq_dev: Self, (): ()) -> (Self, Self) {
+        (mean, sum_sq_dev)
+    }
+}
+
+impl Compensated for f32 {
+    /// The errors of the last rounding of the mean and of the sum of squared deviations.
+    type Carry = [f32; 2];
+    const NO_CARRY: [f32; 2] = [0.0; 2];
+    fn welford(
+        mean: Self,
+        sum_sq_dev: Self,
+        [mean_error, sum_error]: [f32; 2],
+        x: Self,
+        n: Self,
+    ) -> (Self, Self, [f32; 2]) {
+        let delta = x - mean;
+        // Kahan summation of the increments of the mean and of the sum.
+        let step = delta / n - mean_error;
+        let next = mean + step;
+        let mean_error = (next - mean) - step;
+        let increment = delta * (x - next) - sum_error;
+        let sum = sum_sq_dev + increment;
+        let sum_error = (sum - sum_sq_dev) - increment;
+        (next, sum, [mean_error, sum_error])
+    }
+    fn settle(mean: Self, sum_sq_dev: Self, [mean_error, sum_error]: [f32; 2]) -> (Self, Self) {
+        (mean - mean_error, sum_sq_dev - sum_error)
+    }
+}
+
 /// The largest magnitude a streamed `f64` value may have: `2^510`, so that its
 /// square (and the square of a difference of two such values) stays far below
 /// `f64::MAX`. The limit of each float type is [`Float::MAX_ABS`]
@@ -188,7 +250,7 @@ pub struct TechniqueAccumulator<F: Float = f64> {
 }
 
 /// Mean and sum of squared deviations of one stream, its count kept outside.
-/// No carry (see [`Float::Carry`]): the `f32` state's size budget leaves no
+/// No carry (the carry of each float type): the `f32` state's size budget leaves no
 /// room for it, so technique streams are plain Welford in `f32` as in `f64`.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 struct Deviations<F> {

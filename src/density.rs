@@ -44,7 +44,7 @@ impl<F: Float> WeightedRatio<F> {
     /// The gradient terms `(f/q)² · p_i / q` of [`crate::Strategy::Optimal`] for
     /// every pdf value `p_i ≥ 0`, where `q` is the weighted sum. Formed as
     /// `(ratio² / q) · p_i` where that is finite; a term beyond the float range
-    /// (a tiny `q` with a ratio near its limit) is saturated at [`Float::MAX`],
+    /// (a tiny `q` with a ratio near its limit) is saturated at the largest float,
     /// so the sample stays valid and the window finite (the step uses only
     /// ratios of the terms).
     pub fn gradient_terms<const N: usize>(&self, pdfs: &[F; N]) -> [F; N] {

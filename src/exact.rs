@@ -5,8 +5,8 @@
 //! integer `m · 2^s` with `m < 2^53`. Sums of such values, and of their products
 //! with counts or with other floats, are held exactly as fixed-width unsigned
 //! integers of 32-bit limbs (little-endian; 32 bits keep the code small on
-//! 32-bit targets) on the stack, sized by [`Float::QuotaLimbs`] and
-//! [`Float::CostLimbs`] so that nothing a valid mixture produces reaches the
+//! 32-bit targets) on the stack, sized by [`ExactLayout::QuotaLimbs`] and
+//! [`ExactLayout::CostLimbs`] so that nothing a valid mixture produces reaches the
 //! top limbs. Quotients are known to be below `2^32` (or reported as not), so
 //! a division is a fixed number of shift-and-subtract steps over the limbs
 //! that are not zero.
@@ -249,6 +249,62 @@ fn double(w: &mut [u32]) {
         let next = limb.wrapping_shr(31);
         *limb = limb.wrapping_shl(1) | carry;
         carry = next;
+    }
+}
+
+/// What the exact arithmetic needs of each float type: its bit layout and the
+/// sizes of the fixed-width integers that hold its sums exactly.
+pub trait ExactLayout: Sized {
+    /// The bits of the stored fraction: 52 for `f64`, 23 for `f32`.
+    const FRACTION_BITS: u32;
+    /// `−log2` of the smallest subnormal: 1074 for `f64`, 149 for `f32`, so
+    /// that `x · 2^SUBNORMAL_SHIFT` is an integer for every finite `x`.
+    const SUBNORMAL_SHIFT: u32;
+    /// Room for an exact `Σ_k α_k · 2^SUBNORMAL_SHIFT` times a `u32`, and for
+    /// the three limbs above it that a division works in: 38 limbs for `f64`,
+    /// 8 for `f32` (little-endian `u32`s).
+    type QuotaLimbs: Copy + AsRef<[u32]> + AsMut<[u32]>;
+    /// Zero [`ExactLayout::QuotaLimbs`].
+    const QUOTA_ZERO: Self::QuotaLimbs;
+    /// Room for an exact `Σ_k α_k c_k · 2^(2 SUBNORMAL_SHIFT)` and the three
+    /// limbs above it that a division works in, or for an exact
+    /// `Σ_k N_k c_k · 2^SUBNORMAL_SHIFT`: 104 limbs for `f64`, 18 for `f32`.
+    type CostLimbs: Copy + AsRef<[u32]> + AsMut<[u32]>;
+    /// Zero [`ExactLayout::CostLimbs`].
+    const COST_ZERO: Self::CostLimbs;
+    /// The bit pattern, in the low bits of a `u64`.
+    fn raw_bits(self) -> u64;
+    /// The float of a bit pattern in the low bits of a `u64` (the rest ignored).
+    fn from_raw_bits(bits: u64) -> Self;
+}
+
+impl ExactLayout for f64 {
+    const FRACTION_BITS: u32 = 52;
+    const SUBNORMAL_SHIFT: u32 = 1074;
+    type QuotaLimbs = [u32; 38];
+    const QUOTA_ZERO: [u32; 38] = [0; 38];
+    type CostLimbs = [u32; 104];
+    const COST_ZERO: [u32; 104] = [0; 104];
+    fn raw_bits(self) -> u64 {
+        self.to_bits()
+    }
+    fn from_raw_bits(bits: u64) -> Self {
+        f64::from_bits(bits)
+    }
+}
+
+impl ExactLayout for f32 {
+    const FRACTION_BITS: u32 = 23;
+    const SUBNORMAL_SHIFT: u32 = 149;
+    type QuotaLimbs = [u32; 8];
+    const QUOTA_ZERO: [u32; 8] = [0; 8];
+    type CostLimbs = [u32; 18];
+    const COST_ZERO: [u32; 18] = [0; 18];
+    fn raw_bits(self) -> u64 {
+        u64::from(self.to_bits())
+    }
+    fn from_raw_bits(bits: u64) -> Self {
+        f32::from_bits(bits as u32)
     }
 }
 

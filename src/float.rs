@@ -4,193 +4,152 @@ use core::fmt::Debug;
 use core::hash::Hash;
 use core::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
-mod sealed {
-    pub trait Sealed {}
-    impl Sealed for f32 {}
-    impl Sealed for f64 {}
-}
-
 /// A float type the crate's state and functions compute in: implemented for
 /// `f64` (the default of every generic type) and `f32` (for FPUs without
-/// double precision, such as the Cortex-M4F), and sealed.
+/// double precision, such as the Cortex-M4F), and sealed: no other type can
+/// implement it, and its arithmetic is the crate's own, not part of the API.
 ///
 /// Only `+ − × ÷`, comparisons and the correctly rounded `sqrt` and `floor` of
 /// [`libm`] are used, so results are the same bits on every target.
 ///
 /// ```
-/// use misalloc::{Config, Rule, SampleAllocator};
+/// use misalloc::{Config, Float, Rule, SampleAllocator};
 /// let mut mis = SampleAllocator::<2, f32>::new(Config::new(Rule::MEq))?;
 /// mis.record(0, 1.0, &[1.0, 0.5])?;
 /// assert_eq!(core::mem::size_of_val(mis.alpha()), 8);
+/// // A streamed value is limited so that its square is finite.
+/// assert_eq!(<f32 as Float>::MAX_ABS, 2f32.powi(62));
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-pub trait Float:
-    sealed::Sealed
-    + Copy
-    + Debug
-    + Default
-    + PartialEq
-    + PartialOrd
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
-    + AddAssign
-    + Send
-    + Sync
-    + 'static
-{
-    /// The sample count of an accumulator: `u64` for `f64`, `u32` for `f32`
-    /// (an `f32` state counts at most `2^32 − 1` samples per stream, then
-    /// refuses more with [`crate::Error::Overflow`]). Public getters return `u64`.
-    type Count: Copy + Debug + Default + PartialEq + Eq + Hash + Into<u64> + TryFrom<u64> + Send + Sync + 'static;
-
-    /// `0`.
-    const ZERO: Self;
-    /// `1`.
-    const ONE: Self;
-    /// `+∞`.
-    const INFINITY: Self;
-    /// The largest finite value.
-    const MAX: Self;
-    /// A quiet NaN.
-    #[doc(hidden)]
-    const QUIET_NAN: Self;
+pub trait Float: sealed::Real {
     /// The largest magnitude a streamed value may have: `2^510` for `f64`,
     /// `2^62` for `f32`, so that its square (and the square of a difference of
-    /// two such values) stays far below [`Float::MAX`].
+    /// two such values) stays far below the largest float. A larger value or
+    /// ratio is refused with [`crate::Error::Overflow`].
     const MAX_ABS: Self;
-    /// A count of zero.
-    const NO_COUNT: Self::Count;
-    /// The smallest positive (subnormal) value.
-    const MIN_SUBNORMAL: Self;
-    /// The smallest positive normal value.
-    const MIN_NORMAL: Self;
-
-    /// What a [`crate::RunningMoments`] keeps beyond its mean and sum of
-    /// squared deviations: nothing (`()`) for `f64`; for `f32`, the rounding
-    /// errors of both running sums (Kahan compensation), without which an `f32`
-    /// mean stops following its stream after a few million values.
-    type Carry: Copy + Debug + Default + PartialEq + Send + Sync + 'static;
-    /// No carried error.
-    const NO_CARRY: Self::Carry;
-
-    /// One step of Welford's recurrence: the new `(mean, sum_sq_dev, carry)`
-    /// after value `x`, the `n`-th. For `f64` exactly
-    /// `mean + (x − mean)/n` and `sum_sq_dev + (x − mean)(x − mean')`; for
-    /// `f32` the same with the rounding error of each sum carried to the next step.
-    #[doc(hidden)]
-    fn welford(mean: Self, sum_sq_dev: Self, carry: Self::Carry, x: Self, n: Self) -> (Self, Self, Self::Carry);
-
-    /// `(mean, sum_sq_dev)` with the carried errors folded in.
-    #[doc(hidden)]
-    fn settle(mean: Self, sum_sq_dev: Self, carry: Self::Carry) -> (Self, Self);
-
-    /// The correctly rounded square root ([`libm::sqrt`], [`libm::sqrtf`]).
-    #[must_use]
-    fn sqrt(self) -> Self;
-    /// The largest integer not above `self` ([`libm::floor`], [`libm::floorf`]).
-    #[must_use]
-    fn floor(self) -> Self;
-    /// The magnitude.
-    #[must_use]
-    fn abs(self) -> Self;
-    /// The larger of two values; a NaN argument loses.
-    #[must_use]
-    fn max(self, other: Self) -> Self;
-    /// Neither infinite nor NaN.
-    fn is_finite(self) -> bool;
-    /// NaN.
-    fn is_nan(self) -> bool;
-    /// `±∞`.
-    fn is_infinite(self) -> bool;
-    /// `n as Self` (rounded to nearest).
-    fn from_u64(n: u64) -> Self;
-    /// `n as Self` (exact for `f64`, rounded to nearest for `f32`).
-    fn from_u32(n: u32) -> Self;
-    /// `n as Self` (rounded to nearest).
-    fn from_usize(n: usize) -> Self;
-    /// `x as Self` (exact for `f64`, rounded to nearest for `f32`).
-    fn from_f64(x: f64) -> Self;
-    /// `self as u32`: truncated, saturating, NaN to 0.
-    fn to_u32(self) -> u32;
-    /// `self as f64` (exact for both types).
-    fn into_f64(self) -> f64;
-    /// `self · 2^exponent`, exact unless the result overflows or is subnormal
-    /// ([`libm::scalbn`], [`libm::scalbnf`]).
-    #[doc(hidden)]
-    #[must_use]
-    fn scale_by_power_of_two(self, exponent: i32) -> Self;
-    /// The binary exponent `⌊log2 |self|⌋` of a finite non-zero value, subnormals
-    /// included ([`libm::ilogb`], [`libm::ilogbf`]).
-    #[doc(hidden)]
-    fn binary_exponent(self) -> i32;
-    /// Whether `0 ≤ self` and `count · self ≤ 1`: for `f64` as `self ≤ 1/count`
-    /// and `count · self ≤ 1` in rounded `f64` arithmetic; for `f32` exactly,
-    /// in integer arithmetic (which is what that `f64` check gives for an
-    /// `f32` value, without linking `f64` arithmetic into `f32` firmware).
-    #[doc(hidden)]
-    fn is_share_of(self, count: usize) -> bool;
-    /// `u ∈ [0, 1)` from the top bits of `bits`: `(bits >> 11) / 2^53` for
-    /// `f64` (as [`crate::unit_interval`]), `(bits >> 40) / 2^24` for `f32`.
-    fn unit_interval(bits: u64) -> Self;
-
-    /// The bits of the stored fraction: 52 for `f64`, 23 for `f32`.
-    #[doc(hidden)]
-    const FRACTION_BITS: u32;
-    /// `−log2` of the smallest subnormal: 1074 for `f64`, 149 for `f32`, so
-    /// that `x · 2^SUBNORMAL_SHIFT` is an integer for every finite `x`.
-    #[doc(hidden)]
-    const SUBNORMAL_SHIFT: u32;
-    /// Room for an exact `Σ_k α_k · 2^SUBNORMAL_SHIFT` times a `u32`, and for
-    /// the three limbs above it that a division works in: 38 limbs for `f64`,
-    /// 8 for `f32` (little-endian `u32`s).
-    #[doc(hidden)]
-    type QuotaLimbs: Copy + AsRef<[u32]> + AsMut<[u32]>;
-    /// Zero [`Float::QuotaLimbs`].
-    #[doc(hidden)]
-    const QUOTA_ZERO: Self::QuotaLimbs;
-    /// Room for an exact `Σ_k α_k c_k · 2^(2 SUBNORMAL_SHIFT)` and the three
-    /// limbs above it that a division works in, or for an exact
-    /// `Σ_k N_k c_k · 2^SUBNORMAL_SHIFT`: 104 limbs for `f64`, 18 for `f32`.
-    #[doc(hidden)]
-    type CostLimbs: Copy + AsRef<[u32]> + AsMut<[u32]>;
-    /// Zero [`Float::CostLimbs`].
-    #[doc(hidden)]
-    const COST_ZERO: Self::CostLimbs;
-    /// The bit pattern, in the low bits of a `u64`.
-    #[doc(hidden)]
-    fn raw_bits(self) -> u64;
-    /// The float of a bit pattern in the low bits of a `u64` (the rest ignored).
-    #[doc(hidden)]
-    fn from_raw_bits(bits: u64) -> Self;
 }
 
 impl Float for f64 {
+    /// `2^510`.
+    const MAX_ABS: Self = 3.351_951_982_485_649_3e153;
+}
+
+impl Float for f32 {
+    /// `2^62`.
+    const MAX_ABS: Self = 4.611_686e18;
+}
+
+pub(crate) mod sealed {
+    use super::{Add, AddAssign, Debug, Div, Hash, Mul, Neg, Sub};
+    use crate::accumulator::Compensated;
+    use crate::exact::ExactLayout;
+    use crate::selection::UniformBits;
+
+    /// The arithmetic the crate needs of a float type; unnameable outside the
+    /// crate, so [`super::Float`] is sealed.
+    pub trait Real:
+        Copy
+        + Debug
+        + Default
+        + PartialEq
+        + PartialOrd
+        + Add<Output = Self>
+        + Sub<Output = Self>
+        + Mul<Output = Self>
+        + Div<Output = Self>
+        + Neg<Output = Self>
+        + AddAssign
+        + Send
+        + Sync
+        + 'static
+        + Compensated
+        + UniformBits
+        + ExactLayout
+    {
+        /// The sample count of an accumulator: `u64` for `f64`, `u32` for `f32`
+        /// (an `f32` state counts at most `2^32 − 1` samples per stream, then
+        /// refuses more with [`crate::Error::Overflow`]). Public getters return `u64`.
+        type Count: Copy + Debug + Default + PartialEq + Eq + Hash + Into<u64> + TryFrom<u64> + Send + Sync + 'static;
+
+        /// `0`.
+        const ZERO: Self;
+        /// `1`.
+        const ONE: Self;
+        /// `+∞`.
+        const INFINITY: Self;
+        /// The largest finite value.
+        const MAX: Self;
+        /// A quiet NaN.
+        #[doc(hidden)]
+        const QUIET_NAN: Self;
+        /// A count of zero.
+        const NO_COUNT: Self::Count;
+        /// The smallest positive (subnormal) value.
+        const MIN_SUBNORMAL: Self;
+        /// The smallest positive normal value.
+        const MIN_NORMAL: Self;
+
+        /// The correctly rounded square root ([`libm::sqrt`], [`libm::sqrtf`]).
+        #[must_use]
+        fn sqrt(self) -> Self;
+        /// The largest integer not above `self` ([`libm::floor`], [`libm::floorf`]).
+        #[must_use]
+        fn floor(self) -> Self;
+        /// The magnitude.
+        #[must_use]
+        fn abs(self) -> Self;
+        /// The larger of two values; a NaN argument loses.
+        #[must_use]
+        fn max(self, other: Self) -> Self;
+        /// Neither infinite nor NaN.
+        fn is_finite(self) -> bool;
+        /// NaN.
+        fn is_nan(self) -> bool;
+        /// `±∞`.
+        fn is_infinite(self) -> bool;
+        /// `n as Self` (rounded to nearest).
+        fn from_u64(n: u64) -> Self;
+        /// `n as Self` (exact for `f64`, rounded to nearest for `f32`).
+        fn from_u32(n: u32) -> Self;
+        /// `n as Self` (rounded to nearest).
+        fn from_usize(n: usize) -> Self;
+        /// `x as Self` (exact for `f64`, rounded to nearest for `f32`).
+        fn from_f64(x: f64) -> Self;
+        /// `self as u32`: truncated, saturating, NaN to 0.
+        fn to_u32(self) -> u32;
+        /// `self as f64` (exact for both types).
+        fn into_f64(self) -> f64;
+        /// `self · 2^exponent`, exact unless the result overflows or is subnormal
+        /// ([`libm::scalbn`], [`libm::scalbnf`]).
+        #[doc(hidden)]
+        #[must_use]
+        fn scale_by_power_of_two(self, exponent: i32) -> Self;
+        /// The binary exponent `⌊log2 |self|⌋` of a finite non-zero value, subnormals
+        /// included ([`libm::ilogb`], [`libm::ilogbf`]).
+        #[doc(hidden)]
+        fn binary_exponent(self) -> i32;
+        /// Whether `0 ≤ self` and `count · self ≤ 1`: for `f64` as `self ≤ 1/count`
+        /// and `count · self ≤ 1` in rounded `f64` arithmetic; for `f32` exactly,
+        /// in integer arithmetic (which is what that `f64` check gives for an
+        /// `f32` value, without linking `f64` arithmetic into `f32` firmware).
+        #[doc(hidden)]
+        fn is_share_of(self, count: usize) -> bool;
+    }
+}
+
+use sealed::Real;
+
+impl Real for f64 {
     type Count = u64;
-    type Carry = ();
-    const NO_CARRY: () = ();
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const INFINITY: Self = f64::INFINITY;
     const MAX: Self = f64::MAX;
     const QUIET_NAN: Self = f64::NAN;
-    /// `2^510`.
-    const MAX_ABS: Self = 3.351_951_982_485_649_3e153;
     const NO_COUNT: u64 = 0;
     const MIN_SUBNORMAL: Self = f64::from_bits(1);
     const MIN_NORMAL: Self = f64::MIN_POSITIVE;
 
-    fn welford(mean: Self, sum_sq_dev: Self, (): (), x: Self, n: Self) -> (Self, Self, ()) {
-        let delta = x - mean;
-        let next = mean + delta / n;
-        // Both factors have the sign of `delta`, so the increment is never negative.
-        (next, sum_sq_dev + delta * (x - next), ())
-    }
-    fn settle(mean: Self, sum_sq_dev: Self, (): ()) -> (Self, Self) {
-        (mean, sum_sq_dev)
-    }
     fn sqrt(self) -> Self {
         libm::sqrt(self)
     }
@@ -240,60 +199,19 @@ impl Float for f64 {
         let n = count as f64;
         self >= 0.0 && self <= 1.0 / n && n * self <= 1.0
     }
-    fn unit_interval(bits: u64) -> Self {
-        const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
-        (bits >> 11) as f64 * SCALE
-    }
-    const FRACTION_BITS: u32 = 52;
-    const SUBNORMAL_SHIFT: u32 = 1074;
-    type QuotaLimbs = [u32; 38];
-    const QUOTA_ZERO: [u32; 38] = [0; 38];
-    type CostLimbs = [u32; 104];
-    const COST_ZERO: [u32; 104] = [0; 104];
-    fn raw_bits(self) -> u64 {
-        self.to_bits()
-    }
-    fn from_raw_bits(bits: u64) -> Self {
-        f64::from_bits(bits)
-    }
 }
 
-impl Float for f32 {
+impl Real for f32 {
     type Count = u32;
-    /// The errors of the last rounding of the mean and of the sum of squared deviations.
-    type Carry = [f32; 2];
-    const NO_CARRY: [f32; 2] = [0.0; 2];
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const INFINITY: Self = f32::INFINITY;
     const MAX: Self = f32::MAX;
     const QUIET_NAN: Self = f32::NAN;
-    /// `2^62`.
-    const MAX_ABS: Self = 4.611_686e18;
     const NO_COUNT: u32 = 0;
     const MIN_SUBNORMAL: Self = f32::from_bits(1);
     const MIN_NORMAL: Self = f32::MIN_POSITIVE;
 
-    fn welford(
-        mean: Self,
-        sum_sq_dev: Self,
-        [mean_error, sum_error]: [f32; 2],
-        x: Self,
-        n: Self,
-    ) -> (Self, Self, [f32; 2]) {
-        let delta = x - mean;
-        // Kahan summation of the increments of the mean and of the sum.
-        let step = delta / n - mean_error;
-        let next = mean + step;
-        let mean_error = (next - mean) - step;
-        let increment = delta * (x - next) - sum_error;
-        let sum = sum_sq_dev + increment;
-        let sum_error = (sum - sum_sq_dev) - increment;
-        (next, sum, [mean_error, sum_error])
-    }
-    fn settle(mean: Self, sum_sq_dev: Self, [mean_error, sum_error]: [f32; 2]) -> (Self, Self) {
-        (mean - mean_error, sum_sq_dev - sum_error)
-    }
     fn sqrt(self) -> Self {
         libm::sqrtf(self)
     }
@@ -364,27 +282,12 @@ impl Float for f32 {
             None => true, // 2^shift ≥ 2^128 > count · mantissa (below 2^88)
         }
     }
-    fn unit_interval(bits: u64) -> Self {
-        const SCALE: f32 = 1.0 / (1u32 << 24) as f32;
-        (bits >> 40) as f32 * SCALE
-    }
-    const FRACTION_BITS: u32 = 23;
-    const SUBNORMAL_SHIFT: u32 = 149;
-    type QuotaLimbs = [u32; 8];
-    const QUOTA_ZERO: [u32; 8] = [0; 8];
-    type CostLimbs = [u32; 18];
-    const COST_ZERO: [u32; 18] = [0; 18];
-    fn raw_bits(self) -> u64 {
-        u64::from(self.to_bits())
-    }
-    fn from_raw_bits(bits: u64) -> Self {
-        f32::from_bits(bits as u32)
-    }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::Float;
+    use super::{Float, Real};
+    use crate::selection::UniformBits;
 
     #[test]
     fn max_abs_is_the_documented_power_of_two() {
@@ -425,8 +328,8 @@ mod tests {
 
     #[test]
     fn unit_interval_stays_below_one() {
-        assert_eq!(<f32 as Float>::unit_interval(u64::MAX), 1.0 - f32::EPSILON / 2.0);
-        assert_eq!(<f64 as Float>::unit_interval(u64::MAX), 1.0 - f64::EPSILON / 2.0);
-        assert_eq!(<f64 as Float>::unit_interval(1 << 11), libm::ldexp(1.0, -53));
+        assert_eq!(<f32 as UniformBits>::unit_interval(u64::MAX), 1.0 - f32::EPSILON / 2.0);
+        assert_eq!(<f64 as UniformBits>::unit_interval(u64::MAX), 1.0 - f64::EPSILON / 2.0);
+        assert_eq!(<f64 as UniformBits>::unit_interval(1 << 11), libm::ldexp(1.0, -53));
     }
 }

@@ -132,7 +132,7 @@ pub fn optimal_step<const N: usize, F: Float>(
 /// The running means of the gradient terms `(f/q)² p_i / q` over the `count`
 /// samples recorded since the last update of `α`, with one more sample added
 /// (its `f/q` and `q` in `density`). Every term is finite and non-negative (a
-/// term beyond the float range is saturated at [`Float::MAX`]), and so is every
+/// term beyond the float range is saturated at the largest float), and so is every
 /// mean, so no sample that the estimate accepts is refused here.
 ///
 /// The count saturates at `u16::MAX`; past it the means become exponential

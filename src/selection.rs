@@ -35,7 +35,7 @@ pub fn select<const N: usize, F: Float>(mixture: &Mixture<N, F>, u: F) -> usize 
 }
 
 /// The technique for the next number of `rng`: [`select`] with `u` made of the
-/// top bits of one `next_u64` ([`Float::unit_interval`]): for `f64`, the top 53,
+/// top bits of one `next_u64`: for `f64`, the top 53 ([`unit_interval`]),
 /// so `u = k / 2^53` for a uniform `k`; for `f32`, the top 24.
 ///
 /// Any [`rand_core::Rng`] works (`RngCore` in `rand_core` before 0.10).
@@ -46,5 +46,26 @@ pub fn select_rng<const N: usize, F: Float, R: rand_core::Rng + ?Sized>(mixture:
 /// `u ∈ [0, 1)` from the top 53 bits of `bits`: exactly `(bits >> 11) / 2^53`.
 #[must_use]
 pub fn unit_interval(bits: u64) -> f64 {
-    <f64 as Float>::unit_interval(bits)
+    <f64 as UniformBits>::unit_interval(bits)
+}
+
+/// The conversion of 64 random bits to a uniform `u ∈ [0, 1)` in each float type.
+pub trait UniformBits: Sized {
+    /// `u ∈ [0, 1)` from the top bits of `bits`: `(bits >> 11) / 2^53` for
+    /// `f64` (as [`crate::unit_interval`]), `(bits >> 40) / 2^24` for `f32`.
+    fn unit_interval(bits: u64) -> Self;
+}
+
+impl UniformBits for f64 {
+    fn unit_interval(bits: u64) -> Self {
+        const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
+        (bits >> 11) as f64 * SCALE
+    }
+}
+
+impl UniformBits for f32 {
+    fn unit_interval(bits: u64) -> Self {
+        const SCALE: f32 = 1.0 / (1u32 << 24) as f32;
+        (bits >> 40) as f32 * SCALE
+    }
 }

@@ -1682,7 +1682,7 @@ proptest! {
     /// `unit_interval` is exactly `(bits >> 11) / 2^53 ∈ [0, 1)`.
     #[test]
     fn select_rng_is_select_of_53_bits(m in floored_mixture::<3>(), seed in any::<u64>(), bits in any::<u64>()) {
-        prop_assert_eq!(unit_interval(bits).to_bits(), <f64 as Float>::unit_interval(bits).to_bits());
+        prop_assert_eq!(unit_interval(bits).to_bits(), ((bits >> 11) as f64 / (1u64 << 53) as f64).to_bits());
         select_rng_is_select_of_top_bits(&m, seed, bits)?;
     }
 

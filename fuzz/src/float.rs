@@ -416,16 +416,21 @@ mod tests {
         assert_eq!(<f64 as FuzzFloat>::scaled(1, -1074), 5e-324);
     }
 
+    /// The crate's own conversion, reached through the `Float` bound.
+    fn crate_unit<F: Float>(bits: u64) -> F {
+        F::unit_interval(bits)
+    }
+
     #[test]
     fn documented_unit_is_float_unit_interval() {
         for bits in [0, 1, 1 << 11, 1 << 40, u64::MAX, 0x1234_5678_9abc_def0] {
             assert_eq!(
                 <f64 as FuzzFloat>::documented_unit(bits).to_bits(),
-                <f64 as Float>::unit_interval(bits).to_bits()
+                crate_unit::<f64>(bits).to_bits()
             );
             assert_eq!(
                 <f32 as FuzzFloat>::documented_unit(bits).to_bits(),
-                <f32 as Float>::unit_interval(bits).to_bits()
+                crate_unit::<f32>(bits).to_bits()
             );
         }
     }
