@@ -8,8 +8,7 @@
 //! moments give, and the running one-sample estimate ± its standard error
 //! beside the exact μ.
 
-#[path = "../tests/common/spec.rs"]
-mod spec;
+use misalloc_support::spec;
 
 use misalloc::{allocate, unit_interval, Config, Rule, SampleAllocator};
 use rand_core::{Rng, SeedableRng};

@@ -17,8 +17,7 @@
 //! This is one seeded stream: it shows the size of the rounding drift, not a
 //! statistical average.
 
-#[path = "../tests/common/spec.rs"]
-mod spec;
+use misalloc_support::spec;
 
 use misalloc::{unit_interval, Config, Rule, RunningMoments, SampleAllocator};
 use rand_core::{Rng, SeedableRng};

@@ -7,10 +7,8 @@
 //!
 //! `cargo run --release --example optimal [RUNS]` (default 1000 runs)
 
-#[path = "../tests/common/adaptive_runs.rs"]
-mod adaptive_runs;
-#[path = "../tests/common/spec.rs"]
-mod spec;
+use misalloc_support::adaptive_runs;
+use misalloc_support::spec;
 
 use adaptive_runs::{measure, measure_multi, BATCH, FLOOR, SAMPLES, UPDATE_EVERY};
 use misalloc::Rule;

@@ -3,15 +3,13 @@
 //! bit. Then the degenerate rule cases of SPEC §3. `docs/bad-input.md` maps
 //! every class to its variant and its test here.
 
-mod common;
-
 use std::fmt::Debug;
 
-use common::spec::{self, Example};
 use misalloc::{
     allocate, cost_budget, one_sample_balance, sample_budget, Batch, Config, Error, Estimate, Mixture, Rule,
     RunningEstimate, RunningMoments, SampleAllocator, TechniqueMoments, Update, MAX_ABS,
 };
+use misalloc_support::spec::{self, Example};
 
 /// `==` and `Debug` equal: every float field (private ones too) has the same
 /// bits. `Debug` for `f64` round-trips exactly and keeps the sign of zero,

@@ -3,11 +3,9 @@
 //! estimate (delta method from the sampling error of the moments); and the
 //! whole adaptive process is deterministic: the same seed gives the same bits.
 
-mod common;
-
-use common::spec::{self, Example};
-use common::stats::{self, Summary};
 use misalloc::{allocate, Config, Estimate, Rule, RunningEstimate, SampleAllocator, TechniqueMoments};
+use misalloc_support::spec::{self, Example};
+use misalloc_support::stats::{self, Summary};
 
 const SAMPLES: u64 = 300_000;
 const UPDATE_EVERY: u64 = 1000;

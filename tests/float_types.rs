@@ -2,13 +2,11 @@
 //! path learns the same `α` as the `f64` path within 1e-3 on SPEC Examples 1–3
 //! after 10⁶ samples.
 
-mod common;
-
-use common::spec::{self, Example};
 use misalloc::{
     allocate, sample_budget, Batch, Config, Mixture, Rule, RunningEstimate, RunningMoments, SampleAllocator,
     TechniqueAccumulator, TechniqueSequence,
 };
+use misalloc_support::spec::{self, Example};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
 

@@ -37,11 +37,9 @@
 //! right-skewed `Y ≥ 0`). `E[Y]`, `E[Y²]` are computed by quadrature; `y = c·n_3`
 //! with `c` maximising `L` over a fixed grid (a function of `n_3` only, not of the data).
 
-mod common;
-
-use common::spec::{self, Example, A, B};
-use common::stats;
 use misalloc::{Config, Rule, SampleAllocator, Update};
+use misalloc_support::spec::{self, Example, A, B};
+use misalloc_support::stats;
 
 const SAMPLES: u64 = 1_000_000;
 const UPDATE_EVERY: u64 = 1000;

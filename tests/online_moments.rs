@@ -2,11 +2,9 @@
 //! samples match SPEC §6's exact moments within 4 standard errors, each
 //! standard error computed from the very samples fed to it.
 
-mod common;
-
-use common::spec::Example;
-use common::stats::{self, assert_within, Summary};
 use misalloc::{Config, Rule, SampleAllocator};
+use misalloc_support::spec::Example;
+use misalloc_support::stats::{self, assert_within, Summary};
 
 /// Samples per technique and example. At this size every standard error is at
 /// least ~3e-4 of its quantity (the smallest: μ of Example 3 under p_1, whose

@@ -3,10 +3,8 @@
 
 #![allow(clippy::needless_range_loop)]
 
-mod common;
-
-use common::spec::{self, Example};
 use misalloc::{optimal_step, Config, Error, Mixture, Rule, SampleAllocator, Update};
+use misalloc_support::spec::{self, Example};
 
 /// Iterates the exact step from equal α (shared with the paper example).
 fn iterate(example: Example, costs: &[f64; 3], steps: usize) -> (Mixture<3>, Vec<f64>) {
@@ -148,7 +146,7 @@ fn adaptive_optimal_meets_its_targets() {
     // runs here (the example runs 1000); the claim is checked on
     // the realised numbers. The SE of each figure (printed) is about 5 % of
     // it; the margins to the targets are 3 to 20 SE (BENCHMARKS.md).
-    use common::adaptive_runs::measure;
+    use misalloc_support::adaptive_runs::measure;
     for (example, costs, target) in [
         (Example::One, [1.0; 3], 25.0),
         (Example::Two, [1.0; 3], 4.61),

@@ -4,10 +4,8 @@
 //! deterministic and sane. `cargo run --release --example paper -- --quick --check`
 //! checks the same exact values from the example binary itself.
 
-#[path = "common/adaptive_runs.rs"]
-mod adaptive_runs;
-#[path = "common/spec.rs"]
-mod spec;
+use misalloc_support::adaptive_runs;
+use misalloc_support::spec;
 
 #[path = "../examples/paper/experiment.rs"]
 mod experiment;

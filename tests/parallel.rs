@@ -2,8 +2,7 @@
 //! sequential run over the same samples, whatever the number of threads
 //! (the logic of `examples/parallel`, shared by `#[path]`).
 
-#[path = "common/spec.rs"]
-mod spec;
+use misalloc_support::spec;
 
 #[path = "../examples/parallel/rounds.rs"]
 mod rounds;

@@ -12,16 +12,14 @@
 //! Cases follow `PROPTEST_CASES` (default 256). The RNG seed is fixed unless
 //! `PROPTEST_RNG_SEED` is set, so a run is deterministic.
 
-mod common;
-
 use std::fmt::{Debug, LowerExp};
 
-use common::spec;
 use misalloc::{
     allocate, cost_budget, sample_budget, select, select_rng, spent, unit_interval, Batch, Config, Error, Estimate,
     Float, Mixture, Rule, RunningEstimate, RunningMoments, SampleAllocator, TechniqueMoments, TechniqueSequence,
     Update, MAX_ABS, MEQ_EFFICIENT_ITERATIONS,
 };
+use misalloc_support::spec;
 use proptest::collection::vec;
 use proptest::prelude::*;
 use proptest::test_runner::{FileFailurePersistence, RngSeed};

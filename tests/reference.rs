@@ -3,10 +3,8 @@
 
 #![allow(clippy::needless_range_loop)]
 
-mod common;
-
-use common::spec::{self, Example};
 use misalloc::{allocate, Rule};
+use misalloc_support::spec::{self, Example};
 
 /// SPEC prints α with three decimals, so a correct α is within half a unit of
 /// the last digit, 5e-4, of the printed one.

@@ -16,11 +16,9 @@
 //! Fixed-α unbiasedness of the three estimators is checked in `tests/variance.rs`
 //! on the runs that also measure their variance.
 
-mod common;
-
-use common::spec::{self, Example};
-use common::stats::{self, assert_within, Summary};
 use misalloc::{Config, Estimate, Rule, RunningEstimate, SampleAllocator};
+use misalloc_support::spec::{self, Example};
+use misalloc_support::stats::{self, assert_within, Summary};
 use std::sync::OnceLock;
 
 /// Independent runs per configuration. The SE of the mean is then

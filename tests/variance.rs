@@ -12,14 +12,12 @@
 //! * honest error bars: the mean reported `standard_error²` is the realised
 //!   variance of the estimates.
 
-mod common;
-
-use common::spec::{self, Example};
-use common::stats::{self, assert_within, Summary};
 use misalloc::{
     allocate, one_sample_balance, sample_budget, select_rng, Batch, Config, Estimate, Mixture, Rule, RunningMoments,
     SampleAllocator, Update,
 };
+use misalloc_support::spec::{self, Example};
+use misalloc_support::stats::{self, assert_within, Summary};
 use std::sync::OnceLock;
 
 /// Independent runs per case and estimator. The relative standard error of a

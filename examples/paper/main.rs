@@ -19,10 +19,8 @@
 //!
 //! The computation is in `experiment.rs` (shared with `tests/paper.rs`).
 
-#[path = "../../tests/common/adaptive_runs.rs"]
-mod adaptive_runs;
-#[path = "../../tests/common/spec.rs"]
-mod spec;
+use misalloc_support::adaptive_runs;
+use misalloc_support::spec;
 
 mod experiment;
 mod plot;

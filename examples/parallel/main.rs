@@ -15,8 +15,7 @@
 //! LeVeque, not the same additions as Welford's one-by-one updates).
 //! `tests/parallel.rs` asserts both.
 
-#[path = "../../tests/common/spec.rs"]
-mod spec;
+use misalloc_support::spec;
 
 mod rounds;
 

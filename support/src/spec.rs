@@ -1,9 +1,9 @@
 //! The public reference examples of SPEC §6: densities, inverse-CDF samplers,
 //! integrands, composite Gauss–Legendre quadrature, and SPEC's tables.
 //!
-//! Shared by the tests (`mod common;`) and the examples
-//! (`#[path = "../tests/common/spec.rs"] mod spec;`), so there is one copy.
-#![allow(dead_code, clippy::needless_range_loop)]
+//! One copy for the tests, the examples and the demos, which all reach it as
+//! `misalloc_support::spec`.
+#![allow(clippy::needless_range_loop)]
 
 use core::f64::consts::PI;
 

@@ -1,6 +1,5 @@
 //! Monte Carlo support for the statistical tests: seeded uniforms, draws from
 //! the SPEC §6 techniques, and sample statistics with honest standard errors.
-#![allow(dead_code)]
 
 use super::spec::{self, Example};
 use rand_core::{Rng, SeedableRng};

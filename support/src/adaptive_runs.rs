@@ -4,8 +4,6 @@
 //! ([`measure`]) and of the adaptive multi-sample balance estimator
 //! ([`measure_multi`]).
 
-#![allow(dead_code)]
-
 use super::spec::{self, Example};
 use misalloc::{unit_interval, Config, Rule, RunningEstimate, SampleAllocator};
 use rand_core::{Rng, SeedableRng};
