@@ -1,14 +1,9 @@
-//! The paper example's computation (`examples/paper/experiment.rs`, shared by
-//! `#[path]`) reproduces SPEC §6: its exact α and exact variances agree with
+//! The paper example's computation (`misalloc_support::experiment`) reproduces SPEC §6: its exact α and exact variances agree with
 //! SPEC's tables to printing precision, and its adaptive runs are seeded,
 //! deterministic and sane. `cargo run --release --example paper -- --quick --check`
 //! checks the same exact values from the example binary itself.
 
-use misalloc_support::adaptive_runs;
-use misalloc_support::spec;
-
-#[path = "../examples/paper/experiment.rs"]
-mod experiment;
+use misalloc_support::{experiment, spec};
 
 use experiment::{Case, Estimator, Plan, CASES};
 use misalloc::Rule;

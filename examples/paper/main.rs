@@ -17,14 +17,12 @@
 //!   `MEq` and `Equal` from the same seeds, one-sample against the targets and
 //!   multi-sample (`--target-runs`, default 300; 1000 in `examples/optimal.rs`).
 //!
-//! The computation is in `experiment.rs` (shared with `tests/paper.rs`).
+//! The computation is `misalloc_support::experiment` (shared with `tests/paper.rs`).
 
-use misalloc_support::adaptive_runs;
-use misalloc_support::spec;
-
-mod experiment;
 mod plot;
 mod report;
+
+use misalloc_support::{adaptive_runs, experiment, spec};
 
 use experiment::{CaseSummary, Plan, CASES, TARGETS, TARGET_RULES};
 use indicatif::{ProgressBar, ProgressStyle};

@@ -7,6 +7,10 @@
 #[cfg(feature = "std")]
 pub mod adaptive_runs;
 #[cfg(feature = "std")]
+pub mod experiment;
+#[cfg(feature = "std")]
+mod par;
+#[cfg(feature = "std")]
 pub mod spec;
 #[cfg(feature = "std")]
 pub mod stats;

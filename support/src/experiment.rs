@@ -2,17 +2,16 @@
 //! exact moments, α and variances by quadrature, and the adaptive runs through
 //! the public API of `misalloc`, the way a user's sampling loop drives it.
 //!
-//! Shared with `tests/paper.rs` by `#[path]`. It expects sibling modules
-//! `spec` (`tests/common/spec.rs`) and `adaptive_runs`
-//! (`tests/common/adaptive_runs.rs`) at the crate root that includes it.
-#![allow(dead_code)]
+//! Shared by the paper demonstration and the paper tests. The runs of a case
+//! and the target cells go in parallel with the `rayon` feature, one after
+//! another without it, with the same results ([`super::par`]).
 
 use super::adaptive_runs::{self, Measured};
+use super::par::*;
 use super::spec::{self, Example, COSTS};
 use misalloc::{allocate, unit_interval, Config, Error, Rule, RunningEstimate, SampleAllocator, TechniqueMoments};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
-use rayon::prelude::*;
 
 /// One row of the paper's tables: a rule, with or without the costs.
 #[derive(Clone, Copy, Debug)]
