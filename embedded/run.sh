@@ -75,7 +75,7 @@ step "heap-free: no global allocator, no alloc crate, and it linked"
 if "$nm_tool" -C "$out/firmware" | grep -Eq '__rust_alloc|__rg_alloc|__rdl_alloc|__rust_no_alloc_shim'; then
     fail "an allocator symbol is in the firmware"
 fi
-if grep -rqE 'extern crate alloc|global_allocator' "$root/src" "$here/scenario/src" "$here/firmware/src" "$here/panic-never/src"; then
+if grep -rqE 'extern crate alloc|global_allocator' "$root/src" "$root/support/src/lib.rs" "$root/support/src/scenario.rs" "$here/firmware/src" "$here/panic-never/src"; then
     fail "alloc or a global allocator is used"
 fi
 echo "firmware links without an allocator; no allocator symbol"

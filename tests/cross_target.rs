@@ -1,10 +1,10 @@
-//! The scenario the Cortex-M4F firmware runs (`embedded/scenario`), run on the
-//! host. `embedded/run.sh` runs the firmware under QEMU and then this test with
-//! `MISALLOC_FIRMWARE_OUTPUT` naming the firmware's output: every line must be
-//! equal, bit for bit. Without the variable the test checks the host run alone.
+//! The scenario the Cortex-M4F firmware runs (`misalloc_support::scenario`),
+//! run on the host. `embedded/run.sh` runs the firmware under QEMU and then
+//! this test with `MISALLOC_FIRMWARE_OUTPUT` naming the firmware's output:
+//! every line must be equal, bit for bit. Without the variable the test
+//! checks the host run alone.
 
-#[path = "../embedded/scenario/src/scenario.rs"]
-mod scenario;
+use misalloc_support::scenario;
 
 fn host_output() -> String {
     let mut out = String::new();

@@ -4,6 +4,9 @@
 //! Not published: the library's own package must build and test without it.
 #![cfg_attr(not(feature = "std"), no_std)]
 
+/// `no_std`: the firmware builds it with `default-features = false`.
+pub mod scenario;
+
 #[cfg(feature = "std")]
 pub mod adaptive_runs;
 #[cfg(feature = "std")]

@@ -1,4 +1,4 @@
-//! Runs the shared scenario (`embedded/scenario`) on a Cortex-M4F and prints
+//! Runs the shared scenario (`misalloc_support::scenario`) on a Cortex-M4F and prints
 //! its lines over semihosting; `run.sh` compares them with the host's.
 //!
 //! No global allocator and no `alloc` crate: that this links is the heap-free
@@ -12,6 +12,7 @@ use core::mem::size_of;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
 use misalloc::SampleAllocator;
+use misalloc_support::scenario;
 
 // The RAM budgets (EMBEDDED.md, run.sh), checked on the target itself.
 const _: () = assert!(size_of::<SampleAllocator<3, f32>>() <= 128);

@@ -19,9 +19,9 @@ use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
 use misalloc::{Config, Rule, SampleAllocator};
+use misalloc_support::scenario::{Example1, Real, COSTS};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
-use scenario::{Example1, Real, COSTS};
 
 /// Distinct precomputed samples, cycled through.
 const POOL: usize = 256;

@@ -2,9 +2,9 @@
 //! `misalloc::Rule::ALL`, one-sample and multi-sample, in `f64` and `f32`,
 //! printing `α` and the estimates as raw bit patterns (hex).
 //!
-//! The firmware (`embedded/firmware`) and the host test
-//! (`tests/cross_target.rs`) both run this one file, so their outputs must be
-//! equal bit for bit. No `std`: the samplers use `libm` for `sqrt`, `acos`,
+//! The firmware (`embedded/firmware`) and the host test (the suite's
+//! `cross_target`) both run this one module, so their outputs must be equal
+//! bit for bit. No `std`: the samplers use `libm` for `sqrt`, `acos`,
 //! `sin` and `cos`, on both sides, so both compute the same bits. Only
 //! `+ − × ÷` otherwise; Rust never fuses a multiply and an add unless asked.
 
