@@ -1,8 +1,8 @@
-//! Rule::Optimal's realised-variance measurement against its targets, shared by `examples/optimal.rs`, `examples/paper` and
-//! `tests/optimal.rs`: realised `N·Var` at `N = 10⁴` samples, warm-up included,
-//! over seeded runs of a SPEC example, of the adaptive one-sample estimator
-//! ([`measure`]) and of the adaptive multi-sample balance estimator
-//! ([`measure_multi`]).
+//! Rule::Optimal's realised-variance measurement against its targets, shared by
+//! the `optimal` example, the paper demonstration and the optimal tests:
+//! realised `N·Var` at `N = 10⁴` samples, warm-up included, over seeded runs of
+//! a SPEC example, of the adaptive one-sample estimator ([`measure`]) and of
+//! the adaptive multi-sample balance estimator ([`measure_multi`]).
 
 use super::spec::{self, Example};
 use misalloc::{unit_interval, Config, Rule, RunningEstimate, SampleAllocator};

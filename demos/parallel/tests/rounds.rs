@@ -1,15 +1,10 @@
 //! Per-chunk states merged in chunk order give the same α and estimate as a
 //! sequential run over the same samples, whatever the number of threads
-//! (the logic of `examples/parallel`, shared by `#[path]`).
-
-use misalloc_support::spec;
-
-#[path = "../examples/parallel/rounds.rs"]
-mod rounds;
+//! (the logic of the parallel demonstration, `parallel::rounds`).
 
 use misalloc::Rule;
-use rounds::{Mode, Setup};
-use spec::Example;
+use misalloc_support::spec::{self, Example};
+use parallel::rounds::{self, Mode, Setup};
 
 /// Smaller than the demonstration, with the same structure.
 fn setups() -> [Setup; 3] {

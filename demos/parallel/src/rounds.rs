@@ -1,6 +1,5 @@
-//! The computation behind `cargo run --release --example parallel`, shared by
-//! `#[path]` with `tests/parallel.rs`. It expects a sibling module `spec`
-//! (`tests/common/spec.rs`) at the crate root that includes it.
+//! The computation behind `cargo run --release -p parallel`, shared with its
+//! test, `tests/rounds.rs`.
 //!
 //! A one-sample adaptive loop in rounds. In each round `α` is fixed; the round's
 //! samples are split into chunks with seeds of their own, every chunk is
@@ -11,10 +10,9 @@
 //! with the round's `α`, so the worker records its samples with
 //! [`SampleAllocator::record`] exactly as a sequential loop would, and merging
 //! the forks brings back both the learned moments and the one-sample estimate.
-#![allow(dead_code)]
 
-use super::spec::{self, Example};
 use misalloc::{select_rng, unit_interval, Config, Error, Mixture, Rule, SampleAllocator};
+use misalloc_support::spec::{self, Example};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
 use rayon::prelude::*;

@@ -1,7 +1,7 @@
 //! Adaptive MIS on every core: one state per chunk of work, merged into one.
 //!
 //! ```text
-//! cargo run --release --example parallel
+//! cargo run --release -p parallel
 //! ```
 //!
 //! SPEC Example 1 with the `M_eq/√c` rule, in rounds: each round samples 64
@@ -13,13 +13,10 @@
 //! is bit-identical whatever the thread count, and equals the sequential one
 //! within float rounding (merging is the pairwise formula of Chan, Golub &
 //! LeVeque, not the same additions as Welford's one-by-one updates).
-//! `tests/parallel.rs` asserts both.
+//! `tests/rounds.rs` asserts both. A crate of its own so that rayon stays out of
+//! the library's dev-dependencies.
 
-use misalloc_support::spec;
-
-mod rounds;
-
-use rounds::{Mode, Outcome, Setup};
+use parallel::rounds::{self, Mode, Outcome, Setup};
 use std::time::Instant;
 
 fn timed(what: &str, f: impl FnOnce() -> Result<Outcome, misalloc::Error>) -> Result<(Outcome, f64), misalloc::Error> {

@@ -3,9 +3,9 @@
 //! three examples, through the public API of `misalloc` only.
 //!
 //! ```text
-//! cargo run --release --example paper              # full run (under 2 minutes on 2 cores)
-//! cargo run --release --example paper -- --quick   # a few seconds
-//! cargo run --release --example paper -- --help    # every option
+//! cargo run --release -p paper              # full run (under 2 minutes on 2 cores)
+//! cargo run --release -p paper -- --quick   # a few seconds
+//! cargo run --release -p paper -- --help    # every option
 //! ```
 //!
 //! It prints, and writes to `target/paper/` (or `--out DIR`):
@@ -15,9 +15,11 @@
 //! * convergence charts (shape of Figs. 2–3), one per example, as SVG and PNG;
 //! * two tables for `Rule::Optimal`: its realised `N·Var` at `N = 10⁴` beside
 //!   `MEq` and `Equal` from the same seeds, one-sample against the targets and
-//!   multi-sample (`--target-runs`, default 300; 1000 in `examples/optimal.rs`).
+//!   multi-sample (`--target-runs`, default 300; 1000 in `support/examples/optimal.rs`).
 //!
-//! The computation is `misalloc_support::experiment` (shared with `tests/paper.rs`).
+//! The computation is `misalloc_support::experiment` (shared with the test
+//! suite). A crate of its own so that plotters, indicatif and rayon stay out of
+//! the library's dev-dependencies.
 
 mod plot;
 mod report;
@@ -27,12 +29,12 @@ use misalloc_support::{adaptive_runs, experiment, spec};
 use experiment::{CaseSummary, Plan, CASES, TARGETS, TARGET_RULES};
 use indicatif::{ProgressBar, ProgressStyle};
 use spec::Example;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 const HELP: &str = "\
-usage: cargo run --release --example paper -- [options]
+usage: cargo run --release -p paper -- [options]
 
   --quick       N up to 1000 and 100 runs, 20 runs per Rule::Optimal
                 target cell: a few seconds (for CI)
@@ -100,9 +102,14 @@ fn parse() -> Result<Option<Options>, String> {
     }
     plan.first_run = first_run;
     let out = out.unwrap_or_else(|| {
+        // The workspace's target directory: this crate is demos/paper.
+        let workspace = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .ancestors()
+            .nth(2)
+            .unwrap_or(Path::new("."));
         let target = std::env::var_os("CARGO_TARGET_DIR")
             .map(PathBuf::from)
-            .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"));
+            .unwrap_or_else(|| workspace.join("target"));
         target.join("paper")
     });
     Ok(Some(Options {
