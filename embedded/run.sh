@@ -68,8 +68,8 @@ qemu -kernel "$out/firmware" >"$report/firmware.txt" || fail "firmware exited no
 grep -q '^# done$' "$report/firmware.txt" || fail "firmware did not finish"
 echo "$(grep -vc '^#' "$report/firmware.txt") scenario lines"
 
-step "compare with the host, bit for bit (tests/cross_target.rs)"
-(cd "$root" && MISALLOC_FIRMWARE_OUTPUT="$report/firmware.txt" cargo test --test cross_target -- --nocapture)
+step "compare with the host, bit for bit (the test suite's cross_target)"
+(cd "$root" && MISALLOC_FIRMWARE_OUTPUT="$report/firmware.txt" cargo test --test suite cross_target:: -- --nocapture)
 
 step "heap-free: no global allocator, no alloc crate, and it linked"
 if "$nm_tool" -C "$out/firmware" | grep -Eq '__rust_alloc|__rg_alloc|__rdl_alloc|__rust_no_alloc_shim'; then

@@ -1,7 +1,8 @@
-//! The paper example's computation (`misalloc_support::experiment`) reproduces SPEC §6: its exact α and exact variances agree with
-//! SPEC's tables to printing precision, and its adaptive runs are seeded,
-//! deterministic and sane. `cargo run --release --example paper -- --quick --check`
-//! checks the same exact values from the example binary itself.
+//! The paper demonstration's computation (`misalloc_support::experiment`)
+//! reproduces SPEC §6: its exact α and exact variances agree with SPEC's tables
+//! to printing precision, and its adaptive runs are seeded, deterministic and
+//! sane. `cargo run --release -p paper -- --quick --check` checks the same
+//! exact values from the demonstration binary itself.
 
 use misalloc_support::{experiment, spec};
 

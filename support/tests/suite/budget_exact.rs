@@ -17,8 +17,8 @@ use proptest::test_runner::{FileFailurePersistence, RngSeed};
 
 /// `ProptestConfig::default()` (which reads `PROPTEST_CASES` and the other
 /// `PROPTEST_*` variables) with a fixed seed unless `PROPTEST_RNG_SEED` chose
-/// one, and failures persisted in `proptest-regressions/budget_exact.txt`
-/// unless persistence was disabled.
+/// one, and failures persisted in `proptest-regressions/suite/budget_exact.txt`
+/// of the support crate unless persistence was disabled.
 fn proptest_config() -> ProptestConfig {
     let default = ProptestConfig::default();
     let rng_seed = match default.rng_seed {
@@ -28,7 +28,7 @@ fn proptest_config() -> ProptestConfig {
     let failure_persistence = default.failure_persistence.as_ref().map(|_| {
         Box::new(FileFailurePersistence::Direct(concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/proptest-regressions/budget_exact.txt"
+            "/proptest-regressions/suite/budget_exact.txt"
         ))) as Box<dyn proptest::test_runner::FailurePersistence>
     });
     ProptestConfig {

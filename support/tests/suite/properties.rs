@@ -30,9 +30,9 @@ const EPS: f64 = f64::EPSILON;
 
 /// `ProptestConfig::default()` (which reads `PROPTEST_CASES` and the other
 /// `PROPTEST_*` variables) with a fixed seed unless `PROPTEST_RNG_SEED` chose
-/// one, and failures persisted in `proptest-regressions/properties.txt` at the
-/// crate root (proptest's own default finds no `lib.rs` next to `tests/` and
-/// would write beside this file) unless persistence was disabled.
+/// one, and failures persisted in `proptest-regressions/suite/properties.txt`
+/// of the support crate (proptest's own default finds no `lib.rs` next to
+/// `tests/` and would write beside this file) unless persistence was disabled.
 fn proptest_config() -> ProptestConfig {
     let default = ProptestConfig::default();
     let rng_seed = match default.rng_seed {
@@ -42,7 +42,7 @@ fn proptest_config() -> ProptestConfig {
     let failure_persistence = default.failure_persistence.as_ref().map(|_| {
         Box::new(FileFailurePersistence::Direct(concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/proptest-regressions/properties.txt"
+            "/proptest-regressions/suite/properties.txt"
         ))) as Box<dyn proptest::test_runner::FailurePersistence>
     });
     ProptestConfig {

@@ -1,0 +1,10 @@
+//! Monte Carlo checks against SPEC §6's exact values: convergence of the
+//! adaptive α, unbiasedness and honest standard errors, the variances at a
+//! fixed α, the learned moments, the heavy tail, and the reference tables.
+
+mod convergence;
+mod heavy_tail;
+mod online_moments;
+mod reference;
+mod unbiased;
+mod variance;
