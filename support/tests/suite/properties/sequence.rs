@@ -1,0 +1,67 @@
+//! The deterministic technique sequence.
+
+use misalloc::{Mixture, TechniqueSequence};
+use proptest::prelude::*;
+
+use super::config_persisting_to;
+use super::exact::within_one;
+use super::values::floored_mixture;
+
+/// The suite's property configuration, with this module's regression file.
+fn proptest_config() -> ProptestConfig {
+    config_persisting_to(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/proptest-regressions/suite/properties/sequence.txt"
+    ))
+}
+
+fn check_sequence<const N: usize>(m: Mixture<N>, steps: u64) -> Result<(), TestCaseError> {
+    let alpha = *m.as_array();
+    let mut seq = TechniqueSequence::new(m);
+    let mut counts = [0u64; N];
+    for t in 1..=steps {
+        let i = seq.next_technique();
+        prop_assert!(i < N && alpha[i] > 0.0, "step {t}: chose {i} of {alpha:?}");
+        counts[i] += 1;
+        prop_assert_eq!(seq.counts(), &counts);
+        prop_assert_eq!(seq.steps(), t);
+        for k in 0..N {
+            prop_assert!(
+                within_one(counts[k], alpha[k], t),
+                "step {t}: technique {k} chosen {} times for quota {} (α {alpha:?})",
+                counts[k],
+                alpha[k] * t as f64
+            );
+        }
+    }
+    let mut restarted = seq;
+    restarted.restart(m);
+    prop_assert_eq!(restarted, TechniqueSequence::new(m));
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(proptest_config())]
+
+    /// Every prefix `t` of the sequence has `|n_i(t) − α_i t| < 1` exactly, and
+    /// a technique with `α_i = 0` is never chosen.
+    #[test]
+    fn sequence_tracks_alpha_at_every_prefix_1(m in floored_mixture::<1>(), steps in 0u64..100) {
+        check_sequence(m, steps)?;
+    }
+
+    #[test]
+    fn sequence_tracks_alpha_at_every_prefix_2(m in floored_mixture::<2>(), steps in 0u64..2000) {
+        check_sequence(m, steps)?;
+    }
+
+    #[test]
+    fn sequence_tracks_alpha_at_every_prefix_3(m in floored_mixture::<3>(), steps in 0u64..2000) {
+        check_sequence(m, steps)?;
+    }
+
+    #[test]
+    fn sequence_tracks_alpha_at_every_prefix_8(m in floored_mixture::<8>(), steps in 0u64..2000) {
+        check_sequence(m, steps)?;
+    }
+}
