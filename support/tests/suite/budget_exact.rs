@@ -576,45 +576,61 @@ fn sequence_first_steps_and_tiny_weights() {
 // Properties, for f32 and f64 and N ∈ {1, 2, 3, 8}
 // ---------------------------------------------------------------------------
 
-macro_rules! properties {
-    ($($n:literal $float:ident: $sample:ident, $cost:ident, $spent:ident, $sequence:ident;)*) => {
-        proptest! {
-            #![proptest_config(proptest_config())]
-            $(
-                #[test]
-                fn $sample(m in mixture::<$n, $float>(), b in sample_budget_value(), min in minimum()) {
-                    check_sample_budget(&m, b, min)?;
-                }
-
-                #[test]
-                fn $cost((m, c, b) in cost_case::<$n, $float>()) {
-                    check_cost_budget(&m, &c, b)?;
-                }
-
-                #[test]
-                fn $spent(
-                    counts in proptest::array::uniform::<_, $n>(prop_oneof![0u32..100, any::<u32>()]),
-                    c in costs::<$n, $float>(),
-                ) {
-                    check_spent(&counts, &c)?;
-                }
-
-                #[test]
-                fn $sequence(m in mixture::<$n, $float>(), steps in 0u64..3000) {
-                    check_sequence(&m, steps)?;
-                }
-            )*
-        }
-    };
+proptest_variants! {
+    fn <N, F>(m in mixture::<N, F>(), b in sample_budget_value(), min in minimum()) {
+        check_sample_budget(&m, b, min)?;
+    }
+    sample_budget_is_exact_f32_1 = <1, f32>;
+    sample_budget_is_exact_f32_2 = <2, f32>;
+    sample_budget_is_exact_f32_3 = <3, f32>;
+    sample_budget_is_exact_f32_8 = <8, f32>;
+    sample_budget_is_exact_f64_1 = <1, f64>;
+    sample_budget_is_exact_f64_2 = <2, f64>;
+    sample_budget_is_exact_f64_3 = <3, f64>;
+    sample_budget_is_exact_f64_8 = <8, f64>;
 }
 
-properties! {
-    1 f32: sample_budget_is_exact_f32_1, cost_budget_is_exact_f32_1, spent_is_rounded_exact_sum_f32_1, sequence_is_exact_f32_1;
-    2 f32: sample_budget_is_exact_f32_2, cost_budget_is_exact_f32_2, spent_is_rounded_exact_sum_f32_2, sequence_is_exact_f32_2;
-    3 f32: sample_budget_is_exact_f32_3, cost_budget_is_exact_f32_3, spent_is_rounded_exact_sum_f32_3, sequence_is_exact_f32_3;
-    8 f32: sample_budget_is_exact_f32_8, cost_budget_is_exact_f32_8, spent_is_rounded_exact_sum_f32_8, sequence_is_exact_f32_8;
-    1 f64: sample_budget_is_exact_f64_1, cost_budget_is_exact_f64_1, spent_is_rounded_exact_sum_f64_1, sequence_is_exact_f64_1;
-    2 f64: sample_budget_is_exact_f64_2, cost_budget_is_exact_f64_2, spent_is_rounded_exact_sum_f64_2, sequence_is_exact_f64_2;
-    3 f64: sample_budget_is_exact_f64_3, cost_budget_is_exact_f64_3, spent_is_rounded_exact_sum_f64_3, sequence_is_exact_f64_3;
-    8 f64: sample_budget_is_exact_f64_8, cost_budget_is_exact_f64_8, spent_is_rounded_exact_sum_f64_8, sequence_is_exact_f64_8;
+proptest_variants! {
+    fn <N, F>((m, c, b) in cost_case::<N, F>()) {
+        check_cost_budget(&m, &c, b)?;
+    }
+    cost_budget_is_exact_f32_1 = <1, f32>;
+    cost_budget_is_exact_f32_2 = <2, f32>;
+    cost_budget_is_exact_f32_3 = <3, f32>;
+    cost_budget_is_exact_f32_8 = <8, f32>;
+    cost_budget_is_exact_f64_1 = <1, f64>;
+    cost_budget_is_exact_f64_2 = <2, f64>;
+    cost_budget_is_exact_f64_3 = <3, f64>;
+    cost_budget_is_exact_f64_8 = <8, f64>;
+}
+
+proptest_variants! {
+    fn <N, F>(
+        counts in proptest::array::uniform::<_, N>(prop_oneof![0u32..100, any::<u32>()]),
+        c in costs::<N, F>(),
+    ) {
+        check_spent(&counts, &c)?;
+    }
+    spent_is_rounded_exact_sum_f32_1 = <1, f32>;
+    spent_is_rounded_exact_sum_f32_2 = <2, f32>;
+    spent_is_rounded_exact_sum_f32_3 = <3, f32>;
+    spent_is_rounded_exact_sum_f32_8 = <8, f32>;
+    spent_is_rounded_exact_sum_f64_1 = <1, f64>;
+    spent_is_rounded_exact_sum_f64_2 = <2, f64>;
+    spent_is_rounded_exact_sum_f64_3 = <3, f64>;
+    spent_is_rounded_exact_sum_f64_8 = <8, f64>;
+}
+
+proptest_variants! {
+    fn <N, F>(m in mixture::<N, F>(), steps in 0u64..3000) {
+        check_sequence(&m, steps)?;
+    }
+    sequence_is_exact_f32_1 = <1, f32>;
+    sequence_is_exact_f32_2 = <2, f32>;
+    sequence_is_exact_f32_3 = <3, f32>;
+    sequence_is_exact_f32_8 = <8, f32>;
+    sequence_is_exact_f64_1 = <1, f64>;
+    sequence_is_exact_f64_2 = <2, f64>;
+    sequence_is_exact_f64_3 = <3, f64>;
+    sequence_is_exact_f64_8 = <8, f64>;
 }

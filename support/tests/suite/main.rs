@@ -7,6 +7,9 @@
 //! `cargo test` at the workspace root runs it; `cargo test --test suite NAME`
 //! runs the tests whose path contains `NAME` (`properties::`, `bad_input::`, ...).
 
+#[macro_use]
+mod macros;
+
 mod bad_input;
 mod budget_exact;
 mod cross_target;

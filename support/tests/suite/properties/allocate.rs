@@ -98,27 +98,17 @@ fn allocate_is_total<const N: usize>(
     Ok(())
 }
 
-proptest! {
-    #![proptest_config(proptest_config())]
-
-    #[test]
-    fn allocate_returns_a_valid_mixture_or_a_typed_error_1(
-        m in proptest::array::uniform1(wild_moments()), c in wild_costs::<1>(), floor in wild_floor(1)
+proptest_variants! {
+    /// `allocate` on anything returns a valid mixture or the typed error its
+    /// documented checks predict.
+    fn <N, F>(
+        m in proptest::array::uniform::<_, N>(wild_moments()),
+        c in wild_costs::<N>(),
+        floor in wild_floor(N),
     ) {
         allocate_is_total(m, c, floor)?;
     }
-
-    #[test]
-    fn allocate_returns_a_valid_mixture_or_a_typed_error_3(
-        m in proptest::array::uniform3(wild_moments()), c in wild_costs::<3>(), floor in wild_floor(3)
-    ) {
-        allocate_is_total(m, c, floor)?;
-    }
-
-    #[test]
-    fn allocate_returns_a_valid_mixture_or_a_typed_error_8(
-        m in proptest::array::uniform8(wild_moments()), c in wild_costs::<8>(), floor in wild_floor(8)
-    ) {
-        allocate_is_total(m, c, floor)?;
-    }
+    allocate_returns_a_valid_mixture_or_a_typed_error_1 = <1, f64>;
+    allocate_returns_a_valid_mixture_or_a_typed_error_3 = <3, f64>;
+    allocate_returns_a_valid_mixture_or_a_typed_error_8 = <8, f64>;
 }

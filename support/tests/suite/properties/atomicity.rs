@@ -8,8 +8,7 @@ use proptest::prelude::*;
 use super::config_persisting_to;
 use super::exact::same_bits;
 use super::float::TestFloat;
-use super::stream::{raw, raw_of, stream, stream_of, Raw, Stream};
-use super::values::wild;
+use super::stream::{raw_of, stream_of, Raw, Stream};
 
 /// The suite's property configuration, with this module's regression file.
 fn proptest_config() -> ProptestConfig {
@@ -141,51 +140,37 @@ fn add_is_atomic<F: TestFloat>(estimates: &[Estimate<F>]) -> Result<(), TestCase
     Ok(())
 }
 
-proptest! {
-    #![proptest_config(proptest_config())]
-
+proptest_variants! {
     /// `RunningMoments::push`: a refused value changes nothing; an accepted one
     /// adds one to the count and keeps every field finite.
-    #[test]
-    fn running_moments_push_is_atomic(values in vec(wild(), 0..64)) {
+    fn <F>(values in vec(F::wild(), 0..64)) {
         push_is_atomic(&values)?;
     }
+    running_moments_push_is_atomic = <f64>;
+    running_moments_push_is_atomic_f32 = <f32>;
+}
 
-    #[test]
-    fn running_moments_push_is_atomic_f32(values in vec(f32::wild(), 0..64)) {
-        push_is_atomic(&values)?;
-    }
-
+proptest_variants! {
     /// `Batch::record`: a refused sample changes nothing, an accepted one is
     /// counted once; the estimators never return a non-finite value.
-    #[test]
-    fn batch_record_is_atomic(
+    fn <F>(
         planned in proptest::array::uniform3(0u32..6),
-        stream in stream(),
-        raws in vec(raw(3, 0.3), 0..48),
+        stream in stream_of::<F>(),
+        raws in vec(raw_of::<F>(3, 0.3), 0..48),
     ) {
         batch_is_atomic(planned, stream, &raws)?;
     }
+    batch_record_is_atomic = <f64>;
+    batch_record_is_atomic_f32 = <f32>;
+}
 
-    #[test]
-    fn batch_record_is_atomic_f32(
-        planned in proptest::array::uniform3(0u32..6),
-        stream in stream_of::<f32>(),
-        raws in vec(raw_of::<f32>(3, 0.3), 0..48),
-    ) {
-        batch_is_atomic(planned, stream, &raws)?;
-    }
-
+proptest_variants! {
     /// `RunningEstimate::add`: a refused estimate changes nothing; an accepted
     /// one adds its samples and one batch, and the combined estimate is finite
     /// with a standard error that is infinite only if an input's was.
-    #[test]
-    fn running_estimate_add_is_atomic(estimates in vec(estimate_input::<f64>(), 0..16)) {
+    fn <F>(estimates in vec(estimate_input::<F>(), 0..16)) {
         add_is_atomic(&estimates)?;
     }
-
-    #[test]
-    fn running_estimate_add_is_atomic_f32(estimates in vec(estimate_input::<f32>(), 0..16)) {
-        add_is_atomic(&estimates)?;
-    }
+    running_estimate_add_is_atomic = <f64>;
+    running_estimate_add_is_atomic_f32 = <f32>;
 }

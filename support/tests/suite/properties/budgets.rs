@@ -130,43 +130,32 @@ pub(super) fn minimum() -> impl Strategy<Value = u32> {
     prop_oneof![Just(0), 1u32..5, 0u32..1000, any::<u32>(), Just(u32::MAX / 8)]
 }
 
+proptest_variants! {
+    /// `sample_budget`: the counts sum to the budget and are within one of
+    /// their quotas; a minimum that fits is met and changes nothing when
+    /// every quota already meets it.
+    fn <N, F>(m in floored_mixture::<N>(), b in sample_budget_value(), min in minimum()) {
+        check_sample_budget(&m, b, min)?;
+    }
+    sample_budget_apportions_exactly_1 = <1, f64>;
+    sample_budget_apportions_exactly_2 = <2, f64>;
+    sample_budget_apportions_exactly_3 = <3, f64>;
+    sample_budget_apportions_exactly_8 = <8, f64>;
+}
+
+proptest_variants! {
+    /// `cost_budget`: spends at most the budget, each count within one of its
+    /// quota and below it only when one more sample does not fit.
+    fn <N, F>((m, c, b) in cost_budget_case::<N>()) {
+        check_cost_budget(&m, &c, b)?;
+    }
+    cost_budget_fits_and_is_proportional_1 = <1, f64>;
+    cost_budget_fits_and_is_proportional_3 = <3, f64>;
+    cost_budget_fits_and_is_proportional_8 = <8, f64>;
+}
+
 proptest! {
     #![proptest_config(proptest_config())]
-
-    #[test]
-    fn sample_budget_apportions_exactly_1(m in floored_mixture::<1>(), b in sample_budget_value(), min in minimum()) {
-        check_sample_budget(&m, b, min)?;
-    }
-
-    #[test]
-    fn sample_budget_apportions_exactly_2(m in floored_mixture::<2>(), b in sample_budget_value(), min in minimum()) {
-        check_sample_budget(&m, b, min)?;
-    }
-
-    #[test]
-    fn sample_budget_apportions_exactly_3(m in floored_mixture::<3>(), b in sample_budget_value(), min in minimum()) {
-        check_sample_budget(&m, b, min)?;
-    }
-
-    #[test]
-    fn sample_budget_apportions_exactly_8(m in floored_mixture::<8>(), b in sample_budget_value(), min in minimum()) {
-        check_sample_budget(&m, b, min)?;
-    }
-
-    #[test]
-    fn cost_budget_fits_and_is_proportional_1((m, c, b) in cost_budget_case::<1>()) {
-        check_cost_budget(&m, &c, b)?;
-    }
-
-    #[test]
-    fn cost_budget_fits_and_is_proportional_3((m, c, b) in cost_budget_case::<3>()) {
-        check_cost_budget(&m, &c, b)?;
-    }
-
-    #[test]
-    fn cost_budget_fits_and_is_proportional_8((m, c, b) in cost_budget_case::<8>()) {
-        check_cost_budget(&m, &c, b)?;
-    }
 
     /// Any budget that is not a finite non-negative number is refused as such.
     #[test]

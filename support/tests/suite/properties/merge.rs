@@ -9,7 +9,7 @@ use super::config_persisting_to;
 use super::exact::{assert_same_state, bits, estimate_bits, same_bits};
 use super::float::TestFloat;
 use super::state_machine::{check_state, ops, run_ops, Op};
-use super::stream::{clean_raw, clean_raw_of, moderate_stream, raw_of, stream_of, Raw, Stream};
+use super::stream::{clean_raw_of, moderate_stream, raw_of, stream_of, Raw, Stream};
 use super::values::config_of;
 
 /// The suite's property configuration, with this module's regression file.
@@ -205,75 +205,48 @@ fn merge_overflow<F: TestFloat>(stream: Stream, scale: f64, a: &[Raw<F>], b: &[R
     Ok(())
 }
 
-macro_rules! merge_halves_properties {
-    ($($name:ident: $n:literal, $f:ty);* $(;)?) => {$(
-        proptest! {
-            #![proptest_config(proptest_config())]
-
-            #[test]
-            fn $name(
-                config in config_of::<$n, $f>(),
-                stream in moderate_stream(),
-                raws in vec(raw_of::<$f>($n, 0.1), 0..200),
-                split in any::<usize>(),
-            ) {
-                merge_matches_sequential(config, stream, &raws, split)?;
-            }
-        }
-    )*};
+proptest_variants! {
+    /// Two halves of a stream, recorded into two states and merged, give the
+    /// state of one sequential pass within the rounding of Welford and Chan.
+    fn <N, F>(
+        config in config_of::<N, F>(),
+        stream in moderate_stream(),
+        raws in vec(raw_of::<F>(N, 0.1), 0..200),
+        split in any::<usize>(),
+    ) {
+        merge_matches_sequential(config, stream, &raws, split)?;
+    }
+    merge_of_halves_matches_sequential_pass_3 = <3, f64>;
+    merge_of_halves_matches_sequential_pass_2 = <2, f64>;
+    merge_of_halves_matches_sequential_pass_8 = <8, f64>;
+    merge_of_halves_matches_sequential_pass_3_f32 = <3, f32>;
+    merge_of_halves_matches_sequential_pass_2_f32 = <2, f32>;
+    merge_of_halves_matches_sequential_pass_8_f32 = <8, f32>;
 }
 
-merge_halves_properties!(
-    merge_of_halves_matches_sequential_pass_3: 3, f64;
-    merge_of_halves_matches_sequential_pass_2: 2, f64;
-    merge_of_halves_matches_sequential_pass_8: 8, f64;
-    merge_of_halves_matches_sequential_pass_3_f32: 3, f32;
-    merge_of_halves_matches_sequential_pass_2_f32: 2, f32;
-    merge_of_halves_matches_sequential_pass_8_f32: 8, f32;
-);
-
-macro_rules! merge_empty_properties {
-    ($($name:ident: $n:literal, $f:ty);* $(;)?) => {$(
-        proptest! {
-            #![proptest_config(proptest_config())]
-
-            #[test]
-            fn $name(config in config_of::<$n, $f>(), stream in stream_of::<$f>(), ops in ops::<$f>($n)) {
-                merge_empty_is_identity(config, stream, &ops)?;
-            }
-        }
-    )*};
+proptest_variants! {
+    /// Merging an empty state changes nothing, and merging into an empty
+    /// state copies.
+    fn <N, F>(config in config_of::<N, F>(), stream in stream_of::<F>(), ops in ops::<F>(N)) {
+        merge_empty_is_identity(config, stream, &ops)?;
+    }
+    merging_an_empty_state_is_identity_1 = <1, f64>;
+    merging_an_empty_state_is_identity_3 = <3, f64>;
+    merging_an_empty_state_is_identity_1_f32 = <1, f32>;
+    merging_an_empty_state_is_identity_3_f32 = <3, f32>;
 }
 
-merge_empty_properties!(
-    merging_an_empty_state_is_identity_1: 1, f64;
-    merging_an_empty_state_is_identity_3: 3, f64;
-    merging_an_empty_state_is_identity_1_f32: 1, f32;
-    merging_an_empty_state_is_identity_3_f32: 3, f32;
-);
-
-proptest! {
-    #![proptest_config(proptest_config())]
-
+proptest_variants! {
     /// Near the magnitude limit, merging can overflow; it then fails with
     /// `Overflow` and leaves the receiver bit-for-bit unchanged.
-    #[test]
-    fn merge_overflow_is_atomic(
+    fn <F>(
         stream in moderate_stream(),
-        scale in f64::overflow_scale(),
-        a in vec(clean_raw(2), 0..80),
-        b in vec(clean_raw(2), 0..80),
+        scale in F::overflow_scale(),
+        a in vec(clean_raw_of::<F>(2), 0..80),
+        b in vec(clean_raw_of::<F>(2), 0..80),
     ) {
         merge_overflow(stream, scale, &a, &b)?;
     }
-
-    #[test]
-    fn merge_overflow_is_atomic_f32(
-        stream in moderate_stream(),
-        scale in f32::overflow_scale(),
-        a in vec(clean_raw_of::<f32>(2), 0..80),
-        b in vec(clean_raw_of::<f32>(2), 0..80),
-    ) {
-        merge_overflow(stream, scale, &a, &b)?;
-    }
+    merge_overflow_is_atomic = <f64>;
+    merge_overflow_is_atomic_f32 = <f32>;
 }

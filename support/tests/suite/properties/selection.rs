@@ -10,7 +10,7 @@ use rand_xorshift::XorShiftRng;
 
 use super::config_persisting_to;
 use super::float::TestFloat;
-use super::values::{any_u, floored_mixture, floored_mixture_of};
+use super::values::{floored_mixture, floored_mixture_of};
 
 /// The suite's property configuration, with this module's regression file.
 fn proptest_config() -> ProptestConfig {
@@ -85,70 +85,42 @@ fn select_rng_is_select_of_top_bits<F: TestFloat>(
     Ok(())
 }
 
+proptest_variants! {
+    /// Any value at all selects technique 0 of one.
+    fn <F>(m in floored_mixture_of::<1, F>(), u in F::any_u()) {
+        prop_assert_eq!(select(&m, u), 0);
+    }
+    select_is_total_1 = <f64>;
+    select_is_total_1_f32 = <f32>;
+}
+
+proptest_variants! {
+    /// Any value at all selects an index in range with positive weight.
+    fn <N, F>(m in floored_mixture_of::<N, F>(), us in vec(F::any_u(), 1..64)) {
+        select_total(&m, &us)?;
+    }
+    select_is_total_3 = <3, f64>;
+    select_is_total_8 = <8, f64>;
+    select_is_total_3_f32 = <3, f32>;
+    select_is_total_8_f32 = <8, f32>;
+}
+
+proptest_variants! {
+    /// On a stratified grid each technique is chosen `α_i K` times within one
+    /// (plus the rounding of the type).
+    fn <N, F>(m in floored_mixture_of::<N, F>(), grid in 1u32..5000) {
+        check_grid(&m, grid)?;
+    }
+    select_frequencies_match_alpha_on_a_grid_2 = <2, f64>;
+    select_frequencies_match_alpha_on_a_grid_3 = <3, f64>;
+    select_frequencies_match_alpha_on_a_grid_8 = <8, f64>;
+    select_frequencies_match_alpha_on_a_grid_2_f32 = <2, f32>;
+    select_frequencies_match_alpha_on_a_grid_3_f32 = <3, f32>;
+    select_frequencies_match_alpha_on_a_grid_8_f32 = <8, f32>;
+}
+
 proptest! {
     #![proptest_config(proptest_config())]
-
-    /// Any f64 at all selects an index in range with positive weight.
-    #[test]
-    fn select_is_total_1(m in floored_mixture::<1>(), u in any_u()) {
-        prop_assert_eq!(select(&m, u), 0);
-    }
-
-    #[test]
-    fn select_is_total_3(m in floored_mixture::<3>(), us in vec(any_u(), 1..64)) {
-        select_total(&m, &us)?;
-    }
-
-    #[test]
-    fn select_is_total_8(m in floored_mixture::<8>(), us in vec(any_u(), 1..64)) {
-        select_total(&m, &us)?;
-    }
-
-    /// Any f32 at all selects an index in range with positive weight.
-    #[test]
-    fn select_is_total_1_f32(m in floored_mixture_of::<1, f32>(), u in f32::any_u()) {
-        prop_assert_eq!(select(&m, u), 0);
-    }
-
-    #[test]
-    fn select_is_total_3_f32(m in floored_mixture_of::<3, f32>(), us in vec(f32::any_u(), 1..64)) {
-        select_total(&m, &us)?;
-    }
-
-    #[test]
-    fn select_is_total_8_f32(m in floored_mixture_of::<8, f32>(), us in vec(f32::any_u(), 1..64)) {
-        select_total(&m, &us)?;
-    }
-
-    #[test]
-    fn select_frequencies_match_alpha_on_a_grid_2(m in floored_mixture::<2>(), grid in 1u32..5000) {
-        check_grid(&m, grid)?;
-    }
-
-    #[test]
-    fn select_frequencies_match_alpha_on_a_grid_3(m in floored_mixture::<3>(), grid in 1u32..5000) {
-        check_grid(&m, grid)?;
-    }
-
-    #[test]
-    fn select_frequencies_match_alpha_on_a_grid_8(m in floored_mixture::<8>(), grid in 1u32..5000) {
-        check_grid(&m, grid)?;
-    }
-
-    #[test]
-    fn select_frequencies_match_alpha_on_a_grid_2_f32(m in floored_mixture_of::<2, f32>(), grid in 1u32..5000) {
-        check_grid(&m, grid)?;
-    }
-
-    #[test]
-    fn select_frequencies_match_alpha_on_a_grid_3_f32(m in floored_mixture_of::<3, f32>(), grid in 1u32..5000) {
-        check_grid(&m, grid)?;
-    }
-
-    #[test]
-    fn select_frequencies_match_alpha_on_a_grid_8_f32(m in floored_mixture_of::<8, f32>(), grid in 1u32..5000) {
-        check_grid(&m, grid)?;
-    }
 
     /// `select_rng` is `select` of `unit_interval` of one `next_u64`, and
     /// `unit_interval` is exactly `(bits >> 11) / 2^53 ∈ [0, 1)`.
@@ -206,12 +178,10 @@ fn binomial_frequencies<F: TestFloat>() {
     }
 }
 
-#[test]
-fn select_rng_frequencies_are_binomial() {
-    binomial_frequencies::<f64>();
-}
-
-#[test]
-fn select_rng_frequencies_are_binomial_f32() {
-    binomial_frequencies::<f32>();
+test_variants! {
+    fn <F>() {
+        binomial_frequencies::<F>();
+    }
+    select_rng_frequencies_are_binomial = <f64>;
+    select_rng_frequencies_are_binomial_f32 = <f32>;
 }

@@ -44,24 +44,20 @@ proptest! {
     #![proptest_config(proptest_config())]
 
     /// Every prefix `t` of the sequence has `|n_i(t) − α_i t| < 1` exactly, and
-    /// a technique with `α_i = 0` is never chosen.
+    /// a technique with `α_i = 0` is never chosen (one technique: 100 steps).
     #[test]
     fn sequence_tracks_alpha_at_every_prefix_1(m in floored_mixture::<1>(), steps in 0u64..100) {
         check_sequence(m, steps)?;
     }
+}
 
-    #[test]
-    fn sequence_tracks_alpha_at_every_prefix_2(m in floored_mixture::<2>(), steps in 0u64..2000) {
+proptest_variants! {
+    /// Every prefix `t` of the sequence has `|n_i(t) − α_i t| < 1` exactly, and
+    /// a technique with `α_i = 0` is never chosen.
+    fn <N, F>(m in floored_mixture::<N>(), steps in 0u64..2000) {
         check_sequence(m, steps)?;
     }
-
-    #[test]
-    fn sequence_tracks_alpha_at_every_prefix_3(m in floored_mixture::<3>(), steps in 0u64..2000) {
-        check_sequence(m, steps)?;
-    }
-
-    #[test]
-    fn sequence_tracks_alpha_at_every_prefix_8(m in floored_mixture::<8>(), steps in 0u64..2000) {
-        check_sequence(m, steps)?;
-    }
+    sequence_tracks_alpha_at_every_prefix_2 = <2, f64>;
+    sequence_tracks_alpha_at_every_prefix_3 = <3, f64>;
+    sequence_tracks_alpha_at_every_prefix_8 = <8, f64>;
 }

@@ -10,8 +10,8 @@ use proptest::prelude::*;
 use super::config_persisting_to;
 use super::exact::{assert_same_state, bits, estimate_bits, same_bits};
 use super::float::TestFloat;
-use super::stream::{raw_of, stream, stream_of, Corrupt, Raw, Stream};
-use super::values::{config, config_of};
+use super::stream::{raw_of, stream_of, Corrupt, Raw, Stream};
+use super::values::config_of;
 
 /// The suite's property configuration, with this module's regression file.
 fn proptest_config() -> ProptestConfig {
@@ -326,41 +326,29 @@ fn reach_every_outcome<F: TestFloat>() {
     assert_eq!(world.mis.samples(), [3, 2, 3]);
 }
 
-#[test]
-fn operation_streams_reach_every_outcome() {
-    reach_every_outcome::<f64>();
+test_variants! {
+    fn <F>() {
+        reach_every_outcome::<F>();
+    }
+    operation_streams_reach_every_outcome = <f64>;
+    operation_streams_reach_every_outcome_f32 = <f32>;
 }
 
-#[test]
-fn operation_streams_reach_every_outcome_f32() {
-    reach_every_outcome::<f32>();
+proptest_variants! {
+    /// After any sequence of operations on any stream, α is valid, and
+    /// every operation that failed left the whole state bit-for-bit as it was.
+    fn <N, F>(config in config_of::<N, F>(), stream in stream_of::<F>(), ops in ops::<F>(N)) {
+        run_ops(config, stream, &ops)?;
+    }
+    invariants_hold_for_1 = <1, f64>;
+    invariants_hold_for_2 = <2, f64>;
+    invariants_hold_for_3 = <3, f64>;
+    invariants_hold_for_8 = <8, f64>;
+    invariants_hold_for_1_f32 = <1, f32>;
+    invariants_hold_for_2_f32 = <2, f32>;
+    invariants_hold_for_3_f32 = <3, f32>;
+    invariants_hold_for_8_f32 = <8, f32>;
 }
-
-macro_rules! state_machine_properties {
-    ($($name:ident: $n:literal, $f:ty);* $(;)?) => {$(
-        proptest! {
-            #![proptest_config(proptest_config())]
-
-            /// After any sequence of operations on any stream, α is valid, and
-            /// every operation that failed left the whole state bit-for-bit as it was.
-            #[test]
-            fn $name(config in config_of::<$n, $f>(), stream in stream_of::<$f>(), ops in ops::<$f>($n)) {
-                run_ops(config, stream, &ops)?;
-            }
-        }
-    )*};
-}
-
-state_machine_properties!(
-    invariants_hold_for_1: 1, f64;
-    invariants_hold_for_2: 2, f64;
-    invariants_hold_for_3: 3, f64;
-    invariants_hold_for_8: 8, f64;
-    invariants_hold_for_1_f32: 1, f32;
-    invariants_hold_for_2_f32: 2, f32;
-    invariants_hold_for_3_f32: 3, f32;
-    invariants_hold_for_8_f32: 8, f32;
-);
 
 /// The same operations on the same stream give the same bits.
 fn determinism<const N: usize, F: TestFloat>(
@@ -378,31 +366,14 @@ fn determinism<const N: usize, F: TestFloat>(
     Ok(())
 }
 
-proptest! {
-    #![proptest_config(proptest_config())]
-
-    /// The same operations on the same stream give the same bits.
-    #[test]
-    fn same_stream_gives_identical_state(config in config::<3>(), stream in stream(), ops in ops::<f64>(3)) {
-        determinism(config, stream, &ops, true)?;
+proptest_variants! {
+    /// The same operations on the same stream give the same bits (the final
+    /// batch compared too for N = 3).
+    fn <N, F>(config in config_of::<N, F>(), stream in stream_of::<F>(), ops in ops::<F>(N)) {
+        determinism(config, stream, &ops, N == 3)?;
     }
-
-    #[test]
-    fn same_stream_gives_identical_state_for_8(config in config::<8>(), stream in stream(), ops in ops::<f64>(8)) {
-        determinism(config, stream, &ops, false)?;
-    }
-
-    #[test]
-    fn same_stream_gives_identical_state_f32(
-        config in config_of::<3, f32>(), stream in stream_of::<f32>(), ops in ops::<f32>(3)
-    ) {
-        determinism(config, stream, &ops, true)?;
-    }
-
-    #[test]
-    fn same_stream_gives_identical_state_for_8_f32(
-        config in config_of::<8, f32>(), stream in stream_of::<f32>(), ops in ops::<f32>(8)
-    ) {
-        determinism(config, stream, &ops, false)?;
-    }
+    same_stream_gives_identical_state = <3, f64>;
+    same_stream_gives_identical_state_for_8 = <8, f64>;
+    same_stream_gives_identical_state_f32 = <3, f32>;
+    same_stream_gives_identical_state_for_8_f32 = <8, f32>;
 }

@@ -78,12 +78,8 @@ pub(super) fn moderate_stream() -> impl Strategy<Value = Stream> {
     })
 }
 
-/// A stream at any scale, including ones that reach the overflow limits.
-pub(super) fn stream() -> impl Strategy<Value = Stream> {
-    stream_of::<f64>()
-}
-
-/// [`stream`] with the extreme scales of `F` ([`TestFloat::edge_scale`]).
+/// A stream at any scale, including ones that reach the overflow limits: the
+/// extreme scales of `F` ([`TestFloat::edge_scale`]).
 pub(super) fn stream_of<F: TestFloat>() -> impl Strategy<Value = Stream> {
     let scale = prop_oneof![
         6 => Just(1.0),
@@ -108,10 +104,6 @@ pub(super) struct Raw<F = f64> {
     pub(super) technique: usize,
     pub(super) u: f64,
     pub(super) corrupt: Option<Corrupt<F>>,
-}
-
-pub(super) fn raw(n: usize, corrupt_probability: f64) -> impl Strategy<Value = Raw> {
-    raw_of::<f64>(n, corrupt_probability)
 }
 
 pub(super) fn raw_of<F: TestFloat>(n: usize, corrupt_probability: f64) -> impl Strategy<Value = Raw<F>> {

@@ -142,37 +142,29 @@ fn permutation_within_rounding<const N: usize>(
     Ok(())
 }
 
-proptest! {
-    #![proptest_config(proptest_config())]
-
-    #[test]
-    fn permuting_techniques_permutes_alpha_exactly_2(t in proptest::array::uniform2(dyadic()), perm in permutation(2), floor in floor_for(2)) {
+proptest_variants! {
+    /// Permuting the techniques permutes α bit for bit when every rule weight
+    /// is a power of two.
+    fn <N, F>(t in proptest::array::uniform::<_, N>(dyadic()), perm in permutation(N), floor in floor_for(N)) {
         permutation_exact(t, &perm, floor)?;
     }
+    permuting_techniques_permutes_alpha_exactly_2 = <2, f64>;
+    permuting_techniques_permutes_alpha_exactly_3 = <3, f64>;
+    permuting_techniques_permutes_alpha_exactly_8 = <8, f64>;
+}
 
-    #[test]
-    fn permuting_techniques_permutes_alpha_exactly_3(t in proptest::array::uniform3(dyadic()), perm in permutation(3), floor in floor_for(3)) {
-        permutation_exact(t, &perm, floor)?;
-    }
-
-    #[test]
-    fn permuting_techniques_permutes_alpha_exactly_8(t in proptest::array::uniform8(dyadic()), perm in permutation(8), floor in floor_for(8)) {
-        permutation_exact(t, &perm, floor)?;
-    }
-
-    #[test]
-    fn permuting_techniques_permutes_alpha_within_rounding_3(
-        m in proptest::array::uniform3(positive_moments()), c in costs::<3>(), perm in permutation(3), floor in floor_for(3)
+proptest_variants! {
+    /// Permuting the techniques permutes α within the rounding of the sums.
+    fn <N, F>(
+        m in proptest::array::uniform::<_, N>(positive_moments()),
+        c in costs::<N>(),
+        perm in permutation(N),
+        floor in floor_for(N),
     ) {
         permutation_within_rounding(m, c, &perm, floor)?;
     }
-
-    #[test]
-    fn permuting_techniques_permutes_alpha_within_rounding_8(
-        m in proptest::array::uniform8(positive_moments()), c in costs::<8>(), perm in permutation(8), floor in floor_for(8)
-    ) {
-        permutation_within_rounding(m, c, &perm, floor)?;
-    }
+    permuting_techniques_permutes_alpha_within_rounding_3 = <3, f64>;
+    permuting_techniques_permutes_alpha_within_rounding_8 = <8, f64>;
 }
 
 /// Runs the same clean samples (and updates, `None`) through two states, the
@@ -341,36 +333,26 @@ fn permutation_in_the_stream<const N: usize>(
     )
 }
 
+proptest_variants! {
+    /// Scaling `f` by `2^k` keeps α bit for bit.
+    fn <N, F>(config in config::<N>(), stream in moderate_stream(), k in -60i32..=60, steps in steps(N)) {
+        scaling_by_power_of_two(config, stream, k, &steps)?;
+    }
+    scaling_f_by_a_power_of_two_keeps_alpha_bits_3 = <3, f64>;
+    scaling_f_by_a_power_of_two_keeps_alpha_bits_8 = <8, f64>;
+}
+
+proptest_variants! {
+    /// Permuting the techniques of a stream permutes α within rounding.
+    fn <N, F>(config in config::<N>(), stream in moderate_stream(), perm in permutation(N), steps in steps(N)) {
+        permutation_in_the_stream(config, stream, &perm, &steps)?;
+    }
+    permuting_techniques_in_the_stream_permutes_alpha_3 = <3, f64>;
+    permuting_techniques_in_the_stream_permutes_alpha_8 = <8, f64>;
+}
+
 proptest! {
     #![proptest_config(proptest_config())]
-
-    #[test]
-    fn scaling_f_by_a_power_of_two_keeps_alpha_bits_3(
-        config in config::<3>(), stream in moderate_stream(), k in -60i32..=60, steps in steps(3)
-    ) {
-        scaling_by_power_of_two(config, stream, k, &steps)?;
-    }
-
-    #[test]
-    fn scaling_f_by_a_power_of_two_keeps_alpha_bits_8(
-        config in config::<8>(), stream in moderate_stream(), k in -60i32..=60, steps in steps(8)
-    ) {
-        scaling_by_power_of_two(config, stream, k, &steps)?;
-    }
-
-    #[test]
-    fn permuting_techniques_in_the_stream_permutes_alpha_3(
-        config in config::<3>(), stream in moderate_stream(), perm in permutation(3), steps in steps(3)
-    ) {
-        permutation_in_the_stream(config, stream, &perm, &steps)?;
-    }
-
-    #[test]
-    fn permuting_techniques_in_the_stream_permutes_alpha_8(
-        config in config::<8>(), stream in moderate_stream(), perm in permutation(8), steps in steps(8)
-    ) {
-        permutation_in_the_stream(config, stream, &perm, &steps)?;
-    }
 
     #[test]
     fn scaling_f_by_any_constant_keeps_alpha_within_rounding_3(

@@ -22,11 +22,6 @@ pub(super) fn open_unit() -> impl Strategy<Value = f64> {
     (1u64..1 << 32).prop_map(|k| k as f64 / 4_294_967_296.0)
 }
 
-/// Any f64 at all as a selection input, with the special values made likely.
-pub(super) fn any_u() -> impl Strategy<Value = f64> {
-    f64::any_u()
-}
-
 pub(super) fn rule() -> impl Strategy<Value = Rule> {
     (0..Rule::ALL.len()).prop_map(|i| Rule::ALL[i])
 }
