@@ -23,6 +23,7 @@ use crate::input::{self, first, Encoder};
 use crate::ops::{batch_checked, batch_record_checked, record_checked, CheckedBatch, Tracked};
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{one_sample_balance, Batch, Config, Error, Estimate, Mixture, Rule, RunningEstimate, SampleAllocator};
+use misalloc_support::oracle;
 
 /// The most steps one input runs.
 pub const MAX_STEPS: usize = 512;
@@ -189,7 +190,7 @@ impl<F: FuzzFloat> Combined<F> {
                 assert_eq!(self.samples, 0);
             }
             Some(e) => {
-                check::estimate(&e);
+                oracle::estimate(&e);
                 assert_eq!(e.samples, self.samples);
                 // A weighted mean lies within the values, up to the roundings
                 // of Σ n v, Σ n and the division (and n as F, rounded for
@@ -299,8 +300,8 @@ pub fn one_sample_balance_checked<const N: usize, F: FuzzFloat>(
 
 fn run_n<const N: usize, F: FuzzFloat>(input: &EstimateInput<F>) {
     let weights: [F; N] = first(&input.weights);
-    let base = crate::laws::from_weights_checked(weights).unwrap_or_else(|_| Mixture::uniform());
-    let mixture = crate::laws::with_floor_checked(&base, input.floor).unwrap_or(base);
+    let base = oracle::from_weights_checked(weights).unwrap_or_else(|_| Mixture::uniform());
+    let mixture = oracle::with_floor_checked(&base, input.floor).unwrap_or(base);
     let config = Config::<N, F>::new(input.rule);
     let config = if config.floor(input.floor).validate().is_ok() {
         config.floor(input.floor)
@@ -317,7 +318,7 @@ fn run_n<const N: usize, F: FuzzFloat>(input: &EstimateInput<F>) {
                 one_sample_balance_checked(&mixture, technique, f, &pdfs);
                 record_checked(&mut state, technique, f, &pdfs);
                 if state.mis.update() == misalloc::Update::Updated {
-                    check::allocator(&state.mis);
+                    oracle::allocator(&state.mis);
                 }
                 batch_record_checked(&mut batch, technique, f, &pdfs);
             }

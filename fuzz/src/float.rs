@@ -1,13 +1,13 @@
 //! The float types every target runs in (`f64`, the crate's default, and
-//! `f32`), and what the harness needs of them beyond [`misalloc::Float`]:
-//! bit patterns, ε, the edge cases the input codes name, exact scaling by
-//! powers of two, and the exact conversion to `f64` that reference
-//! computations and tolerances use.
+//! `f32`), and what the harness needs of them beyond the oracle's
+//! [`OracleFloat`] (bit patterns, ε, the exact conversion to `f64` that
+//! reference computations and tolerances use): the edge cases the input codes
+//! name and exact scaling by powers of two.
 //!
 //! Reference arithmetic: where the harness compares the crate's result with a
 //! value it computes itself to a tolerance (counts against quotas, means
 //! against their bounds), it converts the crate's floats to `f64` with
-//! [`FuzzFloat::to_f64`], which is exact for both types, and computes there.
+//! [`OracleFloat::to_f64`], which is exact for both types, and computes there.
 //! For `f64` that is the arithmetic the checks always used; for `f32` the
 //! reference is then far more precise than the crate (2⁻⁵³ against 2⁻²⁴), so
 //! the tolerance, always a multiple of the crate's own `ε` (`F::EPSILON`),
@@ -17,26 +17,20 @@
 
 use crate::input::Encoder;
 use arbitrary::{Arbitrary, Result, Unstructured};
-use core::fmt::LowerExp;
 use misalloc::Float;
+pub use misalloc_support::oracle::lit;
+use misalloc_support::oracle::OracleFloat;
 
-/// A float type the harness runs the crate in.
-pub trait FuzzFloat: Float + LowerExp {
-    /// `"f64"` or `"f32"`, for messages.
-    const NAME: &'static str;
-    /// The machine epsilon `2^(1−p)`: `2⁻⁵²` for `f64`, `2⁻²³` for `f32`; the
-    /// unit roundoff of one correctly rounded operation is `u = ε/2`.
-    const EPSILON: Self;
+/// A float type the harness runs the crate in: what the oracle needs of it
+/// ([`OracleFloat`]: its name, `ε`, count limit, bits and exact widening), and
+/// what the input codes and the targets' models need besides.
+pub trait FuzzFloat: OracleFloat {
     /// The smallest positive normal value.
     const MIN_POSITIVE: Self;
     /// NaN.
     const NAN: Self;
     /// `−∞`.
     const NEG_INFINITY: Self;
-    /// The most samples one accumulator stream counts (`Float::Count::MAX`):
-    /// `u64::MAX` for `f64`, `u32::MAX` for `f32`. One more is refused with
-    /// `Error::Overflow`.
-    const MAX_COUNT: u64;
     /// The edge cases a `Num` code names with one byte (at most 64).
     const SPECIAL: &'static [Self];
     /// The exponent range of the `m · 2^e` code: `e = (i16) % EXP_SPAN`, from
@@ -47,10 +41,6 @@ pub trait FuzzFloat: Float + LowerExp {
     /// `u32 → f32` starts to round, and around `u32::MAX`).
     const SPECIAL_COUNTS: &'static [u32];
 
-    /// The bit pattern, widened to `u64`.
-    fn to_bits64(self) -> u64;
-    /// The value as an `f64` (exact for both types).
-    fn to_f64(self) -> f64;
     /// Reads the raw bits of a `Num` of kind 3 (8 bytes for `f64`, 4 for `f32`).
     fn raw(u: &mut Unstructured) -> Result<Self>;
     /// Writes the raw bits read by [`FuzzFloat::raw`].
@@ -75,27 +65,6 @@ pub trait FuzzFloat: Float + LowerExp {
     /// byte: `b − 128` for `f64`; `(b − 128) / 2` for `f32`, so that `4^k`
     /// (`2^−128 … 2^126`) is still a float of the type.
     fn scale_exponent(byte: u8) -> i32;
-    /// `u ∈ [0, 1)` as `Float::unit_interval` documents it, written out:
-    /// `(bits >> 11) / 2^53` for `f64`, `(bits >> 40) / 2^24` for `f32`.
-    fn documented_unit(bits: u64) -> Self;
-
-    /// `ε` as an `f64`.
-    fn eps() -> f64 {
-        Self::EPSILON.to_f64()
-    }
-
-    /// The spacing of subnormals (the smallest positive value) as an `f64`:
-    /// the absolute rounding error of one operation below `MIN_POSITIVE`.
-    fn subnormal_step() -> f64 {
-        Self::MIN_SUBNORMAL.to_f64()
-    }
-}
-
-/// An exactly representable constant of the type (`F::from_f64`, which for
-/// `f32` rounds; used only for constants that need no rounding, or where the
-/// rounded value is what is meant).
-pub fn lit<F: Float>(x: f64) -> F {
-    F::from_f64(x)
 }
 
 /// `2^k` as an `f64` bit pattern (`|k| ≤ 1022`).
@@ -241,22 +210,13 @@ pub const SPECIAL_COUNTS_F32: [u32; 12] = [
 ];
 
 impl FuzzFloat for f64 {
-    const NAME: &'static str = "f64";
-    const EPSILON: f64 = f64::EPSILON;
     const MIN_POSITIVE: f64 = f64::MIN_POSITIVE;
     const NAN: f64 = f64::NAN;
     const NEG_INFINITY: f64 = f64::NEG_INFINITY;
-    const MAX_COUNT: u64 = u64::MAX;
     const SPECIAL: &'static [f64] = &SPECIAL_F64;
     const EXP_SPAN: i32 = 1100;
     const SPECIAL_COUNTS: &'static [u32] = &[];
 
-    fn to_bits64(self) -> u64 {
-        self.to_bits()
-    }
-    fn to_f64(self) -> f64 {
-        self
-    }
     fn raw(u: &mut Unstructured) -> Result<Self> {
         Ok(f64::from_bits(u64::arbitrary(u)?))
     }
@@ -300,30 +260,18 @@ impl FuzzFloat for f64 {
     fn scale_exponent(byte: u8) -> i32 {
         i32::from(byte) - 128
     }
-    fn documented_unit(bits: u64) -> Self {
-        (bits >> 11) as f64 / 9_007_199_254_740_992.0
-    }
 }
 
 impl FuzzFloat for f32 {
-    const NAME: &'static str = "f32";
-    const EPSILON: f32 = f32::EPSILON;
     const MIN_POSITIVE: f32 = f32::MIN_POSITIVE;
     const NAN: f32 = f32::NAN;
     const NEG_INFINITY: f32 = f32::NEG_INFINITY;
-    const MAX_COUNT: u64 = u32::MAX as u64;
     const SPECIAL: &'static [f32] = &SPECIAL_F32;
     /// `m · 2^e` with `|m| ≤ 128` spans `2^−149 … 2^128` for `e` in about
     /// `−156 … 128`; 170 reaches a little beyond both ends.
     const EXP_SPAN: i32 = 170;
     const SPECIAL_COUNTS: &'static [u32] = &SPECIAL_COUNTS_F32;
 
-    fn to_bits64(self) -> u64 {
-        u64::from(self.to_bits())
-    }
-    fn to_f64(self) -> f64 {
-        f64::from(self)
-    }
     fn raw(u: &mut Unstructured) -> Result<Self> {
         Ok(f32::from_bits(u32::arbitrary(u)?))
     }
@@ -366,9 +314,6 @@ impl FuzzFloat for f32 {
     }
     fn scale_exponent(byte: u8) -> i32 {
         (i32::from(byte) - 128) / 2
-    }
-    fn documented_unit(bits: u64) -> Self {
-        (bits >> 40) as f32 / 16_777_216.0
     }
 }
 
@@ -420,11 +365,11 @@ mod tests {
     fn documented_unit_is_float_unit_interval() {
         for bits in [0, 1, 1 << 11, 1 << 40, u64::MAX, 0x1234_5678_9abc_def0] {
             assert_eq!(
-                <f64 as FuzzFloat>::documented_unit(bits).to_bits(),
+                <f64 as OracleFloat>::documented_unit(bits).to_bits(),
                 <f64 as Float>::unit_interval(bits).to_bits()
             );
             assert_eq!(
-                <f32 as FuzzFloat>::documented_unit(bits).to_bits(),
+                <f32 as OracleFloat>::documented_unit(bits).to_bits(),
                 <f32 as Float>::unit_interval(bits).to_bits()
             );
         }

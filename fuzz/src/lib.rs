@@ -1,5 +1,6 @@
-//! Fuzz harness for `misalloc`: input formats, invariant checks and the body of
-//! every target, as a library so the targets stay one line each and the seeds
+//! Fuzz harness for `misalloc`: input formats, the targets' models and the body
+//! of every target (the invariants they assert are the support crate's oracle,
+//! `misalloc_support::oracle`, shared with the property tests), as a library so the targets stay one line each and the seeds
 //! and regression inputs can be replayed by `cargo test` without libFuzzer.
 //!
 //! Every target body is generic over the float type ([`float::FuzzFloat`]):
@@ -12,7 +13,6 @@ pub mod check;
 pub mod estimate;
 pub mod float;
 pub mod input;
-pub mod laws;
 pub mod mixture;
 pub mod moments;
 pub mod ops;

@@ -12,9 +12,9 @@
 
 use crate::float::FuzzFloat;
 use crate::input::{self, first, Encoder};
-use crate::laws;
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::Mixture;
+use misalloc_support::oracle;
 
 /// The most `(u, word)` pairs one input runs.
 pub const MAX_DRAWS: usize = 64;
@@ -129,17 +129,17 @@ fn run_n<const N: usize, F: FuzzFloat>(input: &MixtureInput<F>) {
     let equal = Mixture::<N, F>::uniform();
     // fl(1/N) is within u of 1/N: at least 1/N · (1 − ε).
     let below = F::ONE / F::from_usize(N) * (F::ONE - F::EPSILON);
-    crate::check::mixture(&equal, below);
-    let base = laws::from_weights_checked::<N, F>(first(&input.weights)).unwrap_or(equal);
-    let floored = laws::with_floor_checked(&base, input.floor).ok();
+    oracle::mixture(&equal, below);
+    let base = oracle::from_weights_checked::<N, F>(first(&input.weights)).unwrap_or(equal);
+    let floored = oracle::with_floor_checked(&base, input.floor).ok();
     let costs: [F; N] = first(&input.costs);
     for m in core::iter::once(base).chain(floored) {
         for &(u, word) in &input.draws {
-            laws::select_checked(&m, u);
-            laws::select_rng_checked(&m, &[word]);
+            oracle::select_checked(&m, u);
+            oracle::select_rng_checked(&m, &[word]);
         }
-        laws::sample_budget_checked(&m, input.budget, input.min);
-        let _ = laws::cost_budget_checked(&m, &costs, input.cost_budget);
-        laws::sequence_checked(&m, input.steps);
+        oracle::sample_budget_checked(&m, input.budget, input.min);
+        let _ = oracle::cost_budget_checked(&m, &costs, input.cost_budget);
+        oracle::sequence_checked(&m, input.steps);
     }
 }

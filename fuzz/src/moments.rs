@@ -18,6 +18,7 @@ use crate::float::FuzzFloat;
 use crate::input::{self, Encoder};
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{Error, RunningMoments, TechniqueAccumulator};
+use misalloc_support::oracle;
 
 /// The most values one input runs.
 pub const MAX_VALUES: usize = 1024;
@@ -63,7 +64,7 @@ fn push_checked<F: FuzzFloat>(r: &mut RunningMoments<F>, x: F) -> bool {
         Ok(()) => {
             assert_eq!(pure.map(|p| check::running_bits(&p)), Ok(check::running_bits(r)));
             assert_eq!(r.count(), before.count() + 1);
-            check::running(r);
+            oracle::running(r);
             true
         }
         Err(e) => {
@@ -95,7 +96,7 @@ fn merge_checked<F: FuzzFloat>(a: &mut RunningMoments<F>, b: &RunningMoments<F>)
         Ok(()) => {
             assert_eq!(pure.map(|p| check::running_bits(&p)), Ok(check::running_bits(a)));
             assert_eq!(a.count(), before.count() + b.count());
-            check::running(a);
+            oracle::running(a);
             if b.count() == 0 {
                 assert_eq!(check::running_bits(a), bits, "merging an empty accumulator changed it");
             }
@@ -152,7 +153,7 @@ pub fn run<F: FuzzFloat>(input: &MomentsInput<F>) {
             match t.pushed(x, y) {
                 Ok(next) => {
                     assert_eq!(next.count(), before.count() + 1);
-                    check::technique(&next);
+                    oracle::technique(&next);
                     *t = next;
                 }
                 Err(e) => {
@@ -160,7 +161,7 @@ pub fn run<F: FuzzFloat>(input: &MomentsInput<F>) {
                     assert!(*t == before);
                 }
             }
-            check::technique(t);
+            oracle::technique(t);
         }
     }
     // Merge the parts in order and compare with the single pass.
@@ -173,7 +174,7 @@ pub fn run<F: FuzzFloat>(input: &MomentsInput<F>) {
         match acc_merged.merged(part) {
             Ok(next) => {
                 assert_eq!(next.count(), acc_merged.count() + part.count());
-                check::technique(&next);
+                oracle::technique(&next);
                 acc_merged = next;
             }
             Err(e) => assert_eq!(e, Error::Overflow),

@@ -14,13 +14,13 @@
 use crate::check::{self, Contribution, Snapshot};
 use crate::float::{lit, FuzzFloat};
 use crate::input::{self, first, Encoder};
-use crate::laws;
 use crate::rng::SplitMix;
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{
     allocate, one_sample_balance, Batch, Config, Error, Mixture, Rule, RunningMoments, SampleAllocator,
     TechniqueMoments, Update,
 };
+use misalloc_support::oracle;
 use rand_core::Rng;
 
 /// The most operations one input runs.
@@ -371,7 +371,7 @@ fn config<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> (Config<N, F>, Optio
     let config = Config::<N, F>::new(c.rule).costs(costs).floor(c.floor).warmup(c.warmup);
     let expected = if let Some(technique) = costs.iter().position(|x| !(x.is_finite() && *x > F::ZERO)) {
         Some(Error::InvalidCost { technique })
-    } else if !check::floor_valid(N, c.floor) {
+    } else if !oracle::floor_valid(N, c.floor) {
         Some(Error::InvalidFloor)
     } else if !(2..=u64::from(u16::MAX)).contains(&c.warmup) {
         Some(Error::InvalidWarmup)
@@ -428,7 +428,7 @@ impl<const N: usize, F: FuzzFloat> Tracked<N, F> {
     /// Every invariant of the state, and its estimate is the shadow's
     /// (`estimate()` is the stream's mean, `s/√n` or `+∞` below two, and its count).
     pub fn check(&self) {
-        check::allocator(&self.mis);
+        oracle::allocator(&self.mis);
         let shadow = &self.one_sample;
         match self.mis.estimate() {
             None => assert_eq!(shadow.count(), 0, "no estimate after {} contributions", shadow.count()),
@@ -596,7 +596,7 @@ fn apply<const N: usize, F: FuzzFloat>(w: &mut World<N, F>, op: &Op<F>) {
             let batch = w.main.mis.plan_batch(budget, min);
             assert_eq!(
                 batch.planned(),
-                &laws::sample_budget_checked(w.main.mis.mixture(), budget, min)
+                &oracle::sample_budget_checked(w.main.mis.mixture(), budget, min)
             );
             w.batch = CheckedBatch::new(batch);
         }
@@ -625,21 +625,21 @@ fn apply<const N: usize, F: FuzzFloat>(w: &mut World<N, F>, op: &Op<F>) {
             Snapshot::of(&before).assert_unchanged(&back, "unfreeze changed more than the flag");
         }
         Op::Select(u) => {
-            let i = laws::select_checked(w.main.mis.mixture(), u);
+            let i = oracle::select_checked(w.main.mis.mixture(), u);
             assert_eq!(w.main.mis.select(u), i);
         }
         Op::SelectRng(bits) => {
-            let i = laws::select_rng_checked(w.main.mis.mixture(), &[bits]);
+            let i = oracle::select_rng_checked(w.main.mis.mixture(), &[bits]);
             let mut rng = crate::rng::FedRng::new(vec![bits]);
             assert_eq!(w.main.mis.select_rng(&mut rng), i);
             assert_eq!(rng.draws, 1);
         }
         Op::SampleBudget { budget, min } => {
-            let counts = laws::sample_budget_checked(w.main.mis.mixture(), budget, min);
+            let counts = oracle::sample_budget_checked(w.main.mis.mixture(), budget, min);
             assert_eq!(w.main.mis.sample_budget(budget, min), counts);
         }
         Op::CostBudget(budget) => {
-            let r = laws::cost_budget_checked(w.main.mis.mixture(), w.main.mis.config().get_costs(), budget);
+            let r = oracle::cost_budget_checked(w.main.mis.mixture(), w.main.mis.config().get_costs(), budget);
             assert_eq!(w.main.mis.cost_budget(budget), r);
         }
         Op::Merge(kind) => match kind {
@@ -650,7 +650,7 @@ fn apply<const N: usize, F: FuzzFloat>(w: &mut World<N, F>, op: &Op<F>) {
                 merge_checked(&mut w.main, &copy);
             }
         },
-        Op::Sequence(steps) => laws::sequence_checked(w.main.mis.mixture(), steps),
+        Op::Sequence(steps) => oracle::sequence_checked(w.main.mis.mixture(), steps),
         Op::Simulate {
             who,
             seed,
@@ -949,7 +949,7 @@ pub fn batch_checked<const N: usize, F: FuzzFloat>(tracked: &CheckedBatch<N, F>)
     match batch.balance() {
         Ok(e) => {
             assert!(complete, "balance of an incomplete batch");
-            check::estimate(&e);
+            oracle::estimate(&e);
             assert_eq!(e.samples, total);
             assert_eq!(
                 e.standard_error.is_finite(),
@@ -966,7 +966,7 @@ pub fn batch_checked<const N: usize, F: FuzzFloat>(tracked: &CheckedBatch<N, F>)
     match batch.equal_weights() {
         Ok(e) => {
             assert!(recorded.iter().all(|&r| r > 0));
-            check::estimate(&e);
+            oracle::estimate(&e);
             assert_eq!(e.samples, total);
             assert_eq!(
                 e.standard_error.is_finite(),
@@ -1015,7 +1015,7 @@ pub fn update_checked<const N: usize, F: FuzzFloat>(s: &mut SampleAllocator<N, F
     }
     let moments: [TechniqueMoments<F>; N] = core::array::from_fn(|i| before.moments(i).expect("warm"));
     for m in &moments {
-        check::moments_valid(m);
+        oracle::moments_valid(m);
     }
     if config.get_rule() == Rule::Optimal {
         // Its step depends on the gradient window, which is not readable: the
@@ -1023,7 +1023,7 @@ pub fn update_checked<const N: usize, F: FuzzFloat>(s: &mut SampleAllocator<N, F
         // no change at all; a second update finds the window empty.
         match result {
             Update::Updated => {
-                check::mixture(s.mixture(), config.get_floor());
+                oracle::mixture(s.mixture(), config.get_floor());
                 for i in 0..N {
                     assert!(s.technique(i) == before.technique(i), "update changed accumulator {i}");
                 }
@@ -1140,7 +1140,7 @@ pub fn simulate<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, seed: u64, 
     let mut rng = SplitMix(seed);
     for step in 0..count {
         let bits = rng.next_u64();
-        let i = laws::select_rng_checked(s.mis.mixture(), &[bits]);
+        let i = oracle::select_rng_checked(s.mis.mixture(), &[bits]);
         let u = F::unit_interval(rng.next_u64());
         let x = u.powf(F::ONE / (F::from_usize(i) + F::ONE));
         let pdfs: [F; N] = core::array::from_fn(|k| (F::from_usize(k) + F::ONE) * x.powi(k as i32));

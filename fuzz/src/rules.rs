@@ -17,6 +17,7 @@ use crate::float::{lit, FuzzFloat};
 use crate::input::{self, first, Encoder};
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{allocate, optimal_step, Error, Mixture, Rule, TechniqueMoments};
+use misalloc_support::oracle;
 
 /// A whole `rules` input.
 #[derive(Clone, Debug, PartialEq)]
@@ -169,7 +170,7 @@ pub fn allocate_checked<const N: usize, F: FuzzFloat>(
     assert_eq!(bits(result), bits(again), "allocate is not deterministic");
     let what = || format!("allocate({rule:?}, {moments:?}, {costs:?}, {floor:e})");
     // The documented errors, in order.
-    let expected_error = if !check::floor_valid(N, floor) {
+    let expected_error = if !oracle::floor_valid(N, floor) {
         Some(Error::InvalidFloor)
     } else if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > F::ZERO)) {
         Some(Error::InvalidCost { technique })
@@ -195,7 +196,7 @@ pub fn allocate_checked<const N: usize, F: FuzzFloat>(
         (Err(e), Some(s)) => panic!("{}: {e:?} though the weights {weights:?} give {s:?}", what()),
         (Ok(m), None) => panic!("{}: {:?} though every weight is zero", what(), m.as_array()),
         (Ok(m), Some(s)) => {
-            check::mixture(&m, floor);
+            oracle::mixture(&m, floor);
             let spare = F::ONE - F::from_usize(N) * floor;
             // MEqEfficient with an infinite M_eq stops at its start, the M_eq/√c
             // shares; otherwise it iterates on M_eq / max M_eq, where a weight
@@ -205,7 +206,7 @@ pub fn allocate_checked<const N: usize, F: FuzzFloat>(
                 for (i, (&a, &share)) in m.as_array().iter().zip(&s).enumerate() {
                     let want = floor + spare * share;
                     assert!(
-                        (a.to_f64() - want.to_f64()).abs() <= check::simplex_tolerance::<F>(N),
+                        (a.to_f64() - want.to_f64()).abs() <= oracle::simplex_tolerance::<F>(N),
                         "{}: α[{i}] = {a:e}, documented {want:e} (weights {weights:?})",
                         what()
                     );
@@ -395,7 +396,7 @@ fn permutation<const N: usize, F: FuzzFloat>(
     back.swap(i, j);
     let diff = check::max_abs_diff(&back, alpha.as_array());
     assert!(
-        diff <= check::simplex_tolerance::<F>(N),
+        diff <= oracle::simplex_tolerance::<F>(N),
         "{rule:?}: swapping {i} and {j} changed α by {diff:e}: {:?} vs {:?}",
         alpha.as_array(),
         back
@@ -425,7 +426,7 @@ pub fn optimal_step_checked<const N: usize, F: FuzzFloat>(
         let result = optimal_step(&start, &gradient, mu, costs, floor);
         let again = optimal_step(&start, &gradient, mu, costs, floor);
         assert_eq!(bits(result), bits(again), "optimal_step is not deterministic");
-        let expected = if !check::floor_valid(N, floor) {
+        let expected = if !oracle::floor_valid(N, floor) {
             Some(Error::InvalidFloor)
         } else if let Some(technique) = costs.iter().position(|c| !(c.is_finite() && *c > F::ZERO)) {
             Some(Error::InvalidCost { technique })
@@ -443,7 +444,7 @@ pub fn optimal_step_checked<const N: usize, F: FuzzFloat>(
             )
         };
         match (result, expected) {
-            (Ok(m), None) => check::mixture(&m, floor),
+            (Ok(m), None) => oracle::mixture(&m, floor),
             (Err(Error::NoInformation), None) => {
                 let no_gradient = gradient.iter().all(|&g| g == F::ZERO);
                 let spare = F::ONE - F::from_usize(N) * floor;

@@ -1,10 +1,10 @@
-//! The computation behind `cargo run --release --example paper`, with no I/O:
+//! The computation behind `cargo run --release -p paper`, with no I/O:
 //! exact moments, α and variances by quadrature, and the adaptive runs through
 //! the public API of `misalloc`, the way a user's sampling loop drives it.
 //!
 //! Shared by the paper demonstration and the paper tests. The runs of a case
 //! and the target cells go in parallel with the `rayon` feature, one after
-//! another without it, with the same results ([`super::par`]).
+//! another without it, with the same results (`par.rs`).
 
 use super::adaptive_runs::{self, Measured};
 use super::par::*;

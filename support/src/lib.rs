@@ -1,5 +1,9 @@
 //! What misalloc's tests, examples, demos, fuzz targets and firmware share, in
-//! one crate so that there is one copy of each (none is included by `#[path]`).
+//! one crate so that there is one copy of each (none is included by `#[path]`):
+//! SPEC §6's examples ([`spec`]), the statistics ([`stats`]), the adaptive-run
+//! harness ([`adaptive_runs`]), the paper's experiment ([`experiment`]), the
+//! invariant oracle of the property tests and fuzz targets ([`oracle`]), and the
+//! firmware's scenario ([`scenario`]).
 //!
 //! Not published: the library's own package must build and test without it.
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -11,6 +15,8 @@ pub mod scenario;
 pub mod adaptive_runs;
 #[cfg(feature = "std")]
 pub mod experiment;
+#[cfg(feature = "std")]
+pub mod oracle;
 #[cfg(feature = "std")]
 mod par;
 #[cfg(feature = "std")]

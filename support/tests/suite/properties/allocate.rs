@@ -1,10 +1,10 @@
 //! The pure rule function on arbitrary input.
 
 use misalloc::{allocate, Error, Rule, TechniqueMoments};
+use misalloc_support::oracle;
 use proptest::prelude::*;
 
 use super::config_persisting_to;
-use super::state_machine::check_alpha;
 use super::symmetries::floor_for;
 use super::values::{cost, wild};
 
@@ -66,7 +66,7 @@ fn allocate_is_total<const N: usize>(
 ) -> Result<(), TestCaseError> {
     for rule in Rule::ALL {
         let result = allocate(rule, &moments, &costs, floor);
-        let floor_ok = floor >= 0.0 && N as f64 * floor <= 1.0;
+        let floor_ok = oracle::floor_valid(N, floor);
         let bad_cost = costs.iter().position(|c| !(c.is_finite() && *c > 0.0));
         let bad_moment = moments.iter().position(|m| invalid_field(rule, m));
         match result {
@@ -75,7 +75,7 @@ fn allocate_is_total<const N: usize>(
                     rule != Rule::Optimal && floor_ok && bad_cost.is_none() && bad_moment.is_none(),
                     "{rule:?} accepted {moments:?}"
                 );
-                check_alpha(m.as_array(), floor)?;
+                oracle::mixture(&m, floor);
             }
             Err(e) => {
                 let expected = if !floor_ok {

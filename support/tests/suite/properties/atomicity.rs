@@ -2,6 +2,7 @@
 //! `RunningEstimate`.
 
 use misalloc::{Batch, Error, Estimate, RunningEstimate, RunningMoments};
+use misalloc_support::oracle;
 use proptest::collection::vec;
 use proptest::prelude::*;
 
@@ -37,10 +38,7 @@ fn push_is_atomic<F: TestFloat>(values: &[F]) -> Result<(), TestCaseError> {
         match acc.push(x) {
             Ok(()) => {
                 prop_assert_eq!(acc.count(), before.count() + 1);
-                prop_assert!(acc.mean().is_finite() && acc.sum_sq_dev().is_finite() && acc.sum_sq_dev() >= F::ZERO);
-                prop_assert!(acc.mean_square().is_some_and(F::is_finite));
-                prop_assert!(acc.variance().is_none_or(F::is_finite));
-                prop_assert!(acc.standard_error().is_none_or(F::is_finite));
+                oracle::running(&acc);
             }
             Err(e) => {
                 prop_assert_eq!(
@@ -94,7 +92,7 @@ fn batch_is_atomic<F: TestFloat>(planned: [u32; 3], stream: Stream, raws: &[Raw<
     match batch.balance() {
         Ok(e) => {
             prop_assert!(batch.is_complete());
-            prop_assert!(e.value.is_finite() && e.standard_error >= F::ZERO);
+            oracle::estimate(&e);
         }
         Err(e) => prop_assert!(
             matches!(e, Error::BatchIncomplete | Error::InvalidEstimate | Error::Overflow),
@@ -102,7 +100,7 @@ fn batch_is_atomic<F: TestFloat>(planned: [u32; 3], stream: Stream, raws: &[Raw<
         ),
     }
     match batch.equal_weights() {
-        Ok(e) => prop_assert!(e.value.is_finite() && e.standard_error >= F::ZERO),
+        Ok(e) => oracle::estimate(&e),
         Err(Error::MissingTechnique { technique }) => prop_assert_eq!(batch.recorded(technique), 0),
         Err(e) => prop_assert_eq!(e, Error::Overflow),
     }
@@ -123,8 +121,7 @@ fn add_is_atomic<F: TestFloat>(estimates: &[Estimate<F>]) -> Result<(), TestCase
                 prop_assert_eq!(run.batches(), before.batches() + 1);
                 let combined = run.estimate().expect("a batch was added");
                 prop_assert_eq!(combined.samples, before.estimate().map_or(0, |b| b.samples) + e.samples);
-                prop_assert!(combined.value.is_finite());
-                prop_assert!(combined.standard_error >= F::ZERO);
+                oracle::estimate(&combined);
                 prop_assert!(
                     combined.standard_error.is_finite() || infinite_input,
                     "finite inputs gave an infinite standard error: {combined:?}"

@@ -1,8 +1,7 @@
 //! The float types the state properties run in, and the values of each.
 
-use std::fmt::LowerExp;
-
 use misalloc::{Float, MAX_ABS};
+use misalloc_support::oracle::OracleFloat;
 use proptest::prelude::*;
 
 use super::EPS;
@@ -11,18 +10,13 @@ use super::EPS;
 /// properties always had, `f32` with the same kinds of value at `f32`'s own limits
 /// (`MAX_ABS = 2^62`, `f32::MAX`, subnormals from `1.4e-45`).
 ///
-/// Reference values and tolerances are computed in `f64` ([`TestFloat::to_f64`]
-/// is exact), so for `f32` they bound the crate's rounding, not the test's.
-pub(super) trait TestFloat: Float + LowerExp {
-    /// `ε` of the type, as an `f64`.
-    const EPS: f64;
+/// Reference values and tolerances are computed in `f64` (the oracle's
+/// [`OracleFloat::to_f64`] is exact), so for `f32` they bound the crate's
+/// rounding, not the test's; `ε` is [`OracleFloat::eps`].
+pub(super) trait TestFloat: OracleFloat {
     /// The bits of the type's `unit_interval`: 53 or 24.
     const UNIT_BITS: u32;
 
-    /// The value as an `f64` (exact).
-    fn to_f64(self) -> f64;
-    /// The bit pattern, widened.
-    fn to_bits64(self) -> u64;
     /// The largest value of the type not above `x` (`x ≥ 0` finite): so a
     /// floor `x ≤ 1/N` stays `≤ 1/N` (`fl32(1/3)` is above 1/3).
     fn down(x: f64) -> Self;
@@ -40,23 +34,10 @@ pub(super) trait TestFloat: Float + LowerExp {
     fn huge() -> Self;
     /// NaN (the positive quiet one).
     fn nan() -> Self;
-
-    /// The smallest positive value as an `f64`: the absolute error of one
-    /// rounding in the subnormal range, where no relative bound holds.
-    fn subnormal_step() -> f64 {
-        Self::MIN_SUBNORMAL.to_f64()
-    }
 }
 
 impl TestFloat for f64 {
-    const EPS: f64 = f64::EPSILON;
     const UNIT_BITS: u32 = 53;
-    fn to_f64(self) -> f64 {
-        self
-    }
-    fn to_bits64(self) -> u64 {
-        self.to_bits()
-    }
     fn down(x: f64) -> Self {
         x
     }
@@ -112,14 +93,7 @@ impl TestFloat for f64 {
 const MAX_ABS_F32: f32 = <f32 as Float>::MAX_ABS;
 
 impl TestFloat for f32 {
-    const EPS: f64 = f32::EPSILON as f64;
     const UNIT_BITS: u32 = 24;
-    fn to_f64(self) -> f64 {
-        f64::from(self)
-    }
-    fn to_bits64(self) -> u64 {
-        u64::from(self.to_bits())
-    }
     fn down(x: f64) -> Self {
         let y = x as f32;
         if f64::from(y) > x {

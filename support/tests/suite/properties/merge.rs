@@ -2,13 +2,14 @@
 //! the identity, and an overflowing merge changes nothing.
 
 use misalloc::{Config, Error, Estimate, Rule, RunningMoments, SampleAllocator};
+use misalloc_support::oracle;
 use proptest::collection::vec;
 use proptest::prelude::*;
 
 use super::config_persisting_to;
 use super::exact::{assert_same_state, bits, estimate_bits, same_bits};
 use super::float::TestFloat;
-use super::state_machine::{check_state, ops, run_ops, Op};
+use super::state_machine::{ops, run_ops, Op};
 use super::stream::{clean_raw_of, moderate_stream, raw_of, stream_of, Raw, Stream};
 use super::values::config_of;
 
@@ -72,8 +73,8 @@ fn assert_streams_close<F: TestFloat>(
     prop_assert_eq!(seq.count(), spread.count);
     let n = spread.count as f64;
     let subnormal = 8.0 * n * F::subnormal_step();
-    let mean_tolerance = 8.0 * n * F::EPS * spread.max_abs + subnormal;
-    let ssd_tolerance = 16.0 * n * n * F::EPS * spread.max_abs * spread.max_abs + subnormal;
+    let mean_tolerance = 8.0 * n * F::eps() * spread.max_abs + subnormal;
+    let ssd_tolerance = 16.0 * n * n * F::eps() * spread.max_abs * spread.max_abs + subnormal;
     let (seq_mean, merged_mean) = (seq.mean().to_f64(), merged.mean().to_f64());
     prop_assert!(
         (seq_mean - merged_mean).abs() <= mean_tolerance,
@@ -131,7 +132,7 @@ fn merge_matches_sequential<const N: usize, F: TestFloat>(
             prop_assert_eq!(s.samples, m.samples);
             let n = s.samples as f64;
             let subnormal = 8.0 * n * F::subnormal_step();
-            let mean_tolerance = 8.0 * n * F::EPS * contributions.max_abs + subnormal;
+            let mean_tolerance = 8.0 * n * F::eps() * contributions.max_abs + subnormal;
             prop_assert!(
                 (s.value.to_f64() - m.value.to_f64()).abs() <= mean_tolerance,
                 "{s:?} vs {m:?}"
@@ -145,7 +146,7 @@ fn merge_matches_sequential<const N: usize, F: TestFloat>(
                     se * se * n * (n - 1.0)
                 };
                 let ssd_tolerance =
-                    16.0 * n * n * F::EPS * contributions.max_abs.powi(2) + 6.0 * F::EPS * ssd(s) + subnormal;
+                    16.0 * n * n * F::eps() * contributions.max_abs.powi(2) + 6.0 * F::eps() * ssd(s) + subnormal;
                 prop_assert!((ssd(s) - ssd(m)).abs() <= ssd_tolerance, "{s:?} vs {m:?}");
             }
         }
@@ -196,7 +197,7 @@ fn merge_overflow<F: TestFloat>(stream: Stream, scale: f64, a: &[Raw<F>], b: &[R
     }
     let before = x;
     match x.merge(&y) {
-        Ok(()) => check_state(&x)?,
+        Ok(()) => oracle::allocator(&x),
         Err(e) => {
             prop_assert_eq!(e, Error::Overflow);
             assert_same_state(&before, &x, "merge overflow")?;

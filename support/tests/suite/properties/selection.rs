@@ -2,7 +2,7 @@
 //! the top bits of one `next_u64`.
 
 use misalloc::{select, select_rng, unit_interval, Float, Mixture};
-use misalloc_support::spec;
+use misalloc_support::{oracle, spec};
 use proptest::collection::vec;
 use proptest::prelude::*;
 use rand_core::{Rng, SeedableRng};
@@ -33,12 +33,11 @@ fn check_grid<const N: usize, F: TestFloat>(m: &Mixture<N, F>, grid: u32) -> Res
     let alpha = m.as_array();
     let mut counts = [0u32; N];
     for k in 0..grid {
-        let i = select(m, (F::from_u32(k) + F::from_f64(0.5)) / F::from_u32(grid));
-        prop_assert!(i < N && alpha[i] > F::ZERO);
+        let i = oracle::select_checked(m, (F::from_u32(k) + F::from_f64(0.5)) / F::from_u32(grid));
         counts[i] += 1;
     }
     let k = f64::from(grid);
-    let slack = 1.0 + 8.0 * N as f64 * F::EPS * k;
+    let slack = 1.0 + 8.0 * N as f64 * F::eps() * k;
     for i in 0..N {
         prop_assert!(
             (f64::from(counts[i]) - alpha[i].to_f64() * k).abs() < slack,
@@ -52,15 +51,11 @@ fn check_grid<const N: usize, F: TestFloat>(m: &Mixture<N, F>, grid: u32) -> Res
     Ok(())
 }
 
-/// Any value at all selects an index in range with positive weight.
+/// Any value at all selects an index in range with positive weight: the one
+/// the documented rule names (the oracle's selection law).
 fn select_total<const N: usize, F: TestFloat>(m: &Mixture<N, F>, us: &[F]) -> Result<(), TestCaseError> {
     for &u in us {
-        let i = select(m, u);
-        prop_assert!(
-            i < N && m.as_array()[i] > F::ZERO,
-            "u = {u:e} gave {i} for {:?}",
-            m.as_array()
-        );
+        oracle::select_checked(m, u);
     }
     Ok(())
 }
@@ -72,6 +67,7 @@ fn select_rng_is_select_of_top_bits<F: TestFloat>(
     seed: u64,
     bits: u64,
 ) -> Result<(), TestCaseError> {
+    oracle::select_rng_checked(m, &[bits]);
     let u = F::unit_interval(bits);
     prop_assert!(u >= F::ZERO && u < F::ONE);
     let top = bits >> (64 - F::UNIT_BITS);

@@ -1,10 +1,10 @@
 //! The deterministic technique sequence.
 
 use misalloc::{Mixture, TechniqueSequence};
+use misalloc_support::oracle::{self, within_one};
 use proptest::prelude::*;
 
 use super::config_persisting_to;
-use super::exact::within_one;
 use super::values::floored_mixture;
 
 /// The suite's property configuration, with this module's regression file.
@@ -15,16 +15,16 @@ fn proptest_config() -> ProptestConfig {
     ))
 }
 
+/// The oracle's sequence law (range, zero weights, counts and steps, within
+/// one of `α_i t` up to the rounding of the stored α, restart), and beyond it,
+/// on these short `f64` prefixes, within one of `α_i t` itself, exactly.
 fn check_sequence<const N: usize>(m: Mixture<N>, steps: u64) -> Result<(), TestCaseError> {
+    oracle::sequence_checked(&m, u32::try_from(steps).expect("a few thousand steps"));
     let alpha = *m.as_array();
     let mut seq = TechniqueSequence::new(m);
     let mut counts = [0u64; N];
     for t in 1..=steps {
-        let i = seq.next_technique();
-        prop_assert!(i < N && alpha[i] > 0.0, "step {t}: chose {i} of {alpha:?}");
-        counts[i] += 1;
-        prop_assert_eq!(seq.counts(), &counts);
-        prop_assert_eq!(seq.steps(), t);
+        counts[seq.next_technique()] += 1;
         for k in 0..N {
             prop_assert!(
                 within_one(counts[k], alpha[k], t),
@@ -34,9 +34,6 @@ fn check_sequence<const N: usize>(m: Mixture<N>, steps: u64) -> Result<(), TestC
             );
         }
     }
-    let mut restarted = seq;
-    restarted.restart(m);
-    prop_assert_eq!(restarted, TechniqueSequence::new(m));
     Ok(())
 }
 

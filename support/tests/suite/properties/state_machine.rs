@@ -4,6 +4,7 @@
 use std::fmt::Debug;
 
 use misalloc::{spent, Batch, Config, Error, Mixture, Rule, SampleAllocator, Update};
+use misalloc_support::oracle;
 use proptest::collection::vec;
 use proptest::prelude::*;
 
@@ -69,66 +70,6 @@ fn op<F: TestFloat>(n: usize) -> impl Strategy<Value = Op<F>> {
 
 pub(super) fn ops<F: TestFloat>(n: usize) -> impl Strategy<Value = Vec<Op<F>>> {
     vec(op::<F>(n), 0..160)
-}
-
-/// `Σ α_i` is 1 within `4 N ε`.
-///
-/// `normalise` computes `α_i = fl(s_i / T)` with `T = fl(Σ s_i)` (relative error
-/// `(N − 1) u`), so `Σ α_i = 1 ± N u` to first order; the floor step
-/// `fl(floor + fl(spare · α_i))` with `spare = fl(1 − fl(N · floor))` adds at
-/// most `(2N + 2) u`, and this test's own summation (in the state's type)
-/// `(N − 1) u`: in all `(4N + 1) u ≤ 4 N ε`, with `ε` the type's (second-order
-/// terms, `(N u)²`, are below `10⁻¹¹` even in `f32`).
-fn simplex_tolerance<F: TestFloat>(n: usize) -> f64 {
-    4.0 * n as f64 * F::EPS
-}
-
-/// α finite, `≥ floor` (so `≥ 0`), on the simplex within [`simplex_tolerance`].
-pub(super) fn check_alpha<const N: usize, F: TestFloat>(alpha: &[F; N], floor: F) -> Result<(), TestCaseError> {
-    prop_assert!(
-        alpha.iter().all(|a| a.is_finite() && *a >= floor && *a >= F::ZERO),
-        "alpha {alpha:?} floor {floor:e}"
-    );
-    let sum = alpha.iter().fold(F::ZERO, |s, &a| s + a).to_f64();
-    prop_assert!(
-        (sum - 1.0).abs() <= simplex_tolerance::<F>(N),
-        "alpha {alpha:?} sums to 1 + {:e}",
-        sum - 1.0
-    );
-    Ok(())
-}
-
-/// Every observable of the state is finite and consistent.
-pub(super) fn check_state<const N: usize, F: TestFloat>(s: &SampleAllocator<N, F>) -> Result<(), TestCaseError> {
-    check_alpha(s.alpha(), s.config().get_floor())?;
-    if let Some(e) = s.estimate() {
-        prop_assert!(
-            e.value.is_finite() && e.standard_error >= F::ZERO && e.samples > 0,
-            "{e:?}"
-        );
-        prop_assert_eq!(e.standard_error.is_infinite(), e.samples < 2);
-    }
-    for i in 0..N {
-        let t = s.technique(i).expect("in range");
-        for stream in [t.balance_stream(), t.own_stream()] {
-            prop_assert!(
-                stream.mean().is_finite() && stream.mean().abs() <= F::MAX_ABS,
-                "{stream:?}"
-            );
-            prop_assert!(
-                stream.sum_sq_dev().is_finite() && stream.sum_sq_dev() >= F::ZERO,
-                "{stream:?}"
-            );
-        }
-        if let Some(m) = s.moments(i) {
-            prop_assert!(m.mu_eq.is_finite() && m.mu.is_finite(), "{m:?}");
-            for x in [m.sigma_eq, m.m_eq, m.second_moment, m.variance] {
-                prop_assert!(x.is_finite() && x >= F::ZERO, "{m:?}");
-            }
-        }
-    }
-    prop_assert!(s.technique(N).is_none() && s.moments(N).is_none());
-    Ok(())
 }
 
 pub(super) struct World<const N: usize, F: TestFloat = f64> {
@@ -264,7 +205,8 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                 }
             },
         }
-        check_state(&self.mis)
+        oracle::allocator(&self.mis);
+        Ok(())
     }
 
     /// A successful record/learn added one sample to technique `t` and nothing
@@ -287,7 +229,7 @@ pub(super) fn run_ops<const N: usize, F: TestFloat>(
     ops: &[Op<F>],
 ) -> Result<World<N, F>, TestCaseError> {
     let mut world = World::new(config, stream);
-    check_state(&world.mis)?;
+    oracle::allocator(&world.mis);
     prop_assert_eq!(bits(world.mis.alpha()), bits(Mixture::<N, F>::uniform().as_array()));
     for op in ops {
         world.apply(op)?;

@@ -1,20 +1,22 @@
 //! Checked calls of the functions that take a [`Mixture`]: each calls the
-//! public function and asserts its documented contract. Shared by the targets.
+//! public function and asserts its documented contract. Shared by the fuzz
+//! targets and the property tests.
 //!
-//! Quotas and counts are compared in `f64` ([`FuzzFloat::to_f64`] is exact), so
+//! Quotas and counts are compared in `f64` ([`OracleFloat::to_f64`] is exact), so
 //! that an `f32` count above `2^24` is not rounded by the check itself; the
 //! tolerances are the crate's own rounding, in multiples of its `ε`.
 
-use crate::check;
-use crate::float::FuzzFloat;
-use crate::rng::FedRng;
+use super::exact::within_one;
+use super::fed_rng::FedRng;
+use super::float::OracleFloat;
+use super::state;
 use misalloc::{cost_budget, sample_budget, select, select_rng, spent, Error, Mixture, TechniqueSequence};
 
 /// [`select`]: returns a technique in range with `α_i > 0`, the one the
 /// documented rule names (smallest `i` with `u < Σ_{k≤i} α_k`, summing only
 /// positive weights in index order; `u < 0` and NaN act as 0; `u` at or above
 /// the top returns the last technique with positive weight).
-pub fn select_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, u: F) -> usize {
+pub fn select_checked<const N: usize, F: OracleFloat>(m: &Mixture<N, F>, u: F) -> usize {
     let i = select(m, u);
     let a = m.as_array();
     assert!(i < N, "select({u:e}) = {i} out of range");
@@ -39,7 +41,7 @@ pub fn select_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, u: F) -> 
 /// [`select_rng`]: draws exactly one `u64` and selects with the documented
 /// `unit_interval` of it (the top 53 bits over `2^53` for `f64`, the top 24
 /// over `2^24` for `f32`).
-pub fn select_rng_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, words: &[u64]) -> usize {
+pub fn select_rng_checked<const N: usize, F: OracleFloat>(m: &Mixture<N, F>, words: &[u64]) -> usize {
     let mut rng = FedRng::new(words.to_vec());
     let i = select_rng(m, &mut rng);
     assert_eq!(rng.draws, 1, "select_rng drew {} words", rng.draws);
@@ -55,35 +57,52 @@ pub fn select_rng_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, words
 /// cannot give) `|N_i − α_i B| < 1` (so `α_i = 0` gets 0); with a minimum the
 /// budget allows, every `N_i` is at least it, and the counts are those without
 /// a minimum when every quota is at least the minimum.
-pub fn sample_budget_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, budget: u32, min: u32) -> [u32; N] {
+pub fn sample_budget_checked<const N: usize, F: OracleFloat>(m: &Mixture<N, F>, budget: u32, min: u32) -> [u32; N] {
     let counts = sample_budget(m, budget, min);
     let a = m.as_array();
-    let total: u64 = counts.iter().map(|&n| u64::from(n)).sum();
+    let total = |c: &[u32; N]| c.iter().map(|&n| u64::from(n)).sum::<u64>();
     assert_eq!(
-        total,
+        total(&counts),
         u64::from(budget),
         "sample_budget({budget}, {min}) = {counts:?} on {a:?}"
     );
     let b = f64::from(budget);
-    // α_i·B is computed here in f64 (one rounding, none for f32 inputs) and
-    // the crate's quota in F with a few more: renormalising by Σα (within the
-    // simplex tolerance of 1), the division and the product (2u), and for f32
-    // `B as f32` (u, above 2^24). Both are within 4Nε·B of the real α_i·B.
-    let tol = check::simplex_tolerance::<F>(N) * b;
+    // The crate apportions the quotas q_i = α_i B / Σα exactly; Σα is within
+    // the simplex tolerance of 1, so q_i is within 4Nε·B of α_i B (computed
+    // here in f64: one rounding, none for f32 inputs).
+    let tol = state::simplex_tolerance::<F>(N) * b;
     let plain = sample_budget(m, budget, 0);
+    assert_eq!(
+        total(&plain),
+        u64::from(budget),
+        "sample_budget({budget}, 0) = {plain:?} on {a:?}"
+    );
+    // Largest remainder leaves every count within (N − 1)/N of its quota (plus
+    // 2⁻⁶⁴ for the remainders compared by their first 64 bits): a technique
+    // rounded down has a remainder no larger than the k rounded up, which sum
+    // with it to at most k; one rounded up, no smaller than the others. So
+    // when tol < 1/(2N) the count is within one of α_i B itself, exactly (in
+    // f64 for every budget; in f32 for budgets below about 2²³/(4N²)).
+    let exact = tol < 0.5 / N as f64;
+    for (i, (&n, &x)) in plain.iter().zip(a).enumerate() {
+        let quota = x.to_f64() * b;
+        assert!(
+            (f64::from(n) - quota).abs() < 1.0 + tol,
+            "technique {i}: N = {n}, α B = {quota} (budget {budget}) on {a:?}"
+        );
+        if exact {
+            assert!(
+                within_one(u64::from(n), x.to_f64(), u64::from(budget)),
+                "technique {i}: N = {n} is not within one of α B = {quota} (budget {budget}) on {a:?}"
+            );
+        }
+        if x == F::ZERO {
+            assert_eq!(n, 0, "technique {i} with α = 0 got samples: {plain:?} on {a:?}");
+        }
+    }
     let fits = u64::from(min) * N as u64 <= u64::from(budget);
     if min == 0 || !fits {
         assert_eq!(counts, plain, "the minimum must be ignored when it does not fit");
-        for (i, (&n, &x)) in counts.iter().zip(a).enumerate() {
-            let quota = x.to_f64() * b;
-            assert!(
-                (f64::from(n) - quota).abs() < 1.0 + tol,
-                "technique {i}: N = {n}, α B = {quota} (budget {budget}) on {a:?}"
-            );
-            if x == F::ZERO {
-                assert_eq!(n, 0, "technique {i} with α = 0 got samples: {counts:?} on {a:?}");
-            }
-        }
     } else {
         for (i, &n) in counts.iter().enumerate() {
             assert!(
@@ -91,11 +110,13 @@ pub fn sample_budget_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, bu
                 "technique {i}: {n} below the minimum {min}: {counts:?} on {a:?}"
             );
         }
-        // The crate compares its quota with `min as F` (rounded above 2^24 in
-        // f32, u): the margin 4Nε relative covers both roundings.
+        // The crate raises a technique when its exact quota q_i is below the
+        // minimum. α_i B ≥ min (1 + 4Nε) here, rounded once, puts q_i at or
+        // above it: Σα is within (N + 2)ε of 1, which leaves (3N − 2)ε ≥ ε for
+        // that rounding.
         let all_above = a
             .iter()
-            .all(|&x| x.to_f64() * b >= f64::from(min) * (1.0 + check::simplex_tolerance::<F>(N)));
+            .all(|&x| x.to_f64() * b >= f64::from(min) * (1.0 + state::simplex_tolerance::<F>(N)));
         if all_above {
             assert_eq!(
                 counts, plain,
@@ -112,7 +133,7 @@ pub fn sample_budget_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, bu
 /// more sample of technique `i` does not fit (`Σ N_k c_k ≤ C` summed in index
 /// order, the documented test). `BudgetTooLarge` only when some quota `α_i T`
 /// is at least `2^32` (or NaN); a zero budget gives zero counts.
-pub fn cost_budget_checked<const N: usize, F: FuzzFloat>(
+pub fn cost_budget_checked<const N: usize, F: OracleFloat>(
     m: &Mixture<N, F>,
     costs: &[F; N],
     budget: F,
@@ -136,10 +157,13 @@ pub fn cost_budget_checked<const N: usize, F: FuzzFloat>(
     let unit = a.iter().zip(costs).fold(F::ZERO, |s, (&x, &c)| s + x * c);
     let samples = budget / unit;
     let quota = |i: usize| a[i] * samples;
-    // The crate's quotas are exact; these are rounded: a few ulps relative, and
-    // up to half the smallest subnormal absolute on each product α_k c_k that
-    // underflows, which is relative to the unit cost.
-    let relative = check::simplex_tolerance::<F>(N) + N as f64 * F::MIN_SUBNORMAL.to_f64() / unit.to_f64();
+    // The crate's quotas are exact; these are rounded: the N products and the
+    // N − 1 additions of the unit cost, the division and the product, (N + 2)u
+    // relative, doubled for margin; up to half the smallest subnormal absolute
+    // on each product α_k c_k that underflows, which is relative to the unit
+    // cost; and half of it absolute on a quota that is itself subnormal.
+    let relative = (N as f64 + 2.0) * F::eps() + N as f64 * F::MIN_SUBNORMAL.to_f64() / unit.to_f64();
+    let tolerance = |q: f64| relative * q.abs() + F::subnormal_step();
     match result {
         Ok(counts) => {
             let used = spent(&counts, costs);
@@ -159,13 +183,16 @@ pub fn cost_budget_checked<const N: usize, F: FuzzFloat>(
             );
             for (i, &n) in counts.iter().enumerate() {
                 let q = quota(i).to_f64();
-                let tol = relative * q.abs().max(1.0);
+                let tol = tolerance(q);
+                // `n ± 1` is exact (n < 2^33), so these compare `n − q` with ±1
+                // without rounding `q ± 1`: a tiny quota with one sample is in bound.
+                let n = f64::from(n);
                 assert!(
-                    f64::from(n) < q + 1.0 + tol,
+                    n - 1.0 < q + tol,
                     "technique {i}: N = {n} ≥ α T + 1 = {} ({counts:?}, α {a:?}, c {costs:?}, C {budget:e})",
                     q + 1.0
                 );
-                if f64::from(n) <= q - 1.0 - tol {
+                if n + 1.0 <= q - tol {
                     let mut more = counts;
                     more[i] += 1;
                     assert!(
@@ -179,7 +206,7 @@ pub fn cost_budget_checked<const N: usize, F: FuzzFloat>(
         Err(Error::BudgetTooLarge) => {
             let big = (0..N).any(|i| {
                 let q = quota(i);
-                q.is_nan() || q.to_f64() * (1.0 + relative) >= 4_294_967_295.0
+                q.is_nan() || q.to_f64() + tolerance(q.to_f64()) >= 4_294_967_295.0
             });
             assert!(
                 big,
@@ -195,7 +222,7 @@ pub fn cost_budget_checked<const N: usize, F: FuzzFloat>(
 /// [`TechniqueSequence`]: never picks `α_i = 0`, and after every step `t`,
 /// `|n_i(t) − α_i t| < 1` for every technique (plus the crate's rounding of
 /// `α_i t` in its type, `4Nε·t`; `α_i t` is exact here in `f64` for `f32`).
-pub fn sequence_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, steps: u32) {
+pub fn sequence_checked<const N: usize, F: OracleFloat>(m: &Mixture<N, F>, steps: u32) {
     let a = m.as_array();
     let mut seq = TechniqueSequence::new(*m);
     assert_eq!(seq.steps(), 0);
@@ -214,7 +241,7 @@ pub fn sequence_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, steps: 
         assert_eq!(seq.counts(), &counts);
         assert_eq!(seq.steps(), t);
         let tf = t as f64;
-        let tol = check::simplex_tolerance::<F>(N) * tf;
+        let tol = state::simplex_tolerance::<F>(N) * tf;
         for (k, (&n, &x)) in counts.iter().zip(a).enumerate() {
             let gap = n as f64 - x.to_f64() * tf;
             assert!(
@@ -232,7 +259,7 @@ pub fn sequence_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, steps: 
 /// [`Mixture::from_weights`]: `InvalidMixture` exactly for a NaN, infinite or
 /// negative weight, or all zero; otherwise on the simplex, zero weights stay
 /// zero, and `α_i ≈ w_i / Σ w` within a few ulps.
-pub fn from_weights_checked<const N: usize, F: FuzzFloat>(w: [F; N]) -> Result<Mixture<N, F>, Error> {
+pub fn from_weights_checked<const N: usize, F: OracleFloat>(w: [F; N]) -> Result<Mixture<N, F>, Error> {
     let result = Mixture::from_weights(w);
     let invalid = w.iter().any(|x| !(x.is_finite() && *x >= F::ZERO)) || w.iter().all(|x| *x == F::ZERO);
     match result {
@@ -246,7 +273,7 @@ pub fn from_weights_checked<const N: usize, F: FuzzFloat>(w: [F; N]) -> Result<M
                 "from_weights({w:?}) accepted invalid weights: {:?}",
                 m.as_array()
             );
-            check::mixture(&m, F::ZERO);
+            state::mixture(&m, F::ZERO);
             let max = w.iter().fold(F::ZERO, |m, &x| m.max(x));
             let scaled = w.map(|x| x / max);
             let total = scaled.iter().fold(F::ZERO, |s, &x| s + x);
@@ -256,7 +283,7 @@ pub fn from_weights_checked<const N: usize, F: FuzzFloat>(w: [F; N]) -> Result<M
                 }
                 let want = s / total;
                 assert!(
-                    (x.to_f64() - want.to_f64()).abs() <= check::simplex_tolerance::<F>(N),
+                    (x.to_f64() - want.to_f64()).abs() <= state::simplex_tolerance::<F>(N),
                     "α[{i}] = {x:e}, w/Σw = {want:e} for {w:?}"
                 );
             }
@@ -266,11 +293,11 @@ pub fn from_weights_checked<const N: usize, F: FuzzFloat>(w: [F; N]) -> Result<M
 }
 
 /// [`Mixture::with_floor`]: `InvalidFloor` exactly unless the floor is valid
-/// ([`check::floor_valid`]); otherwise on the simplex, every weight at least the floor,
+/// ([`state::floor_valid`]); otherwise on the simplex, every weight at least the floor,
 /// and equal to `floor + (1 − N floor) α_i` within a few ulps.
-pub fn with_floor_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, floor: F) -> Result<Mixture<N, F>, Error> {
+pub fn with_floor_checked<const N: usize, F: OracleFloat>(m: &Mixture<N, F>, floor: F) -> Result<Mixture<N, F>, Error> {
     let result = m.with_floor(floor);
-    let valid = check::floor_valid(N, floor);
+    let valid = state::floor_valid(N, floor);
     match result {
         Err(e) => {
             assert_eq!(e, Error::InvalidFloor);
@@ -278,11 +305,11 @@ pub fn with_floor_checked<const N: usize, F: FuzzFloat>(m: &Mixture<N, F>, floor
         }
         Ok(f) => {
             assert!(valid, "with_floor({floor:e}) accepted an invalid floor");
-            check::mixture(&f, floor);
+            state::mixture(&f, floor);
             let spare = F::ONE - F::from_usize(N) * floor;
             for (x, a) in f.as_array().iter().zip(m.as_array()) {
                 let want = floor + spare * *a;
-                assert!((x.to_f64() - want.to_f64()).abs() <= check::simplex_tolerance::<F>(N));
+                assert!((x.to_f64() - want.to_f64()).abs() <= state::simplex_tolerance::<F>(N));
             }
         }
     }

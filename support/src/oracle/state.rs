@@ -1,0 +1,166 @@
+//! The state invariants: α on the simplex and at least the floor, every
+//! stored statistic finite and within its documented range, every derived
+//! statistic defined exactly when documented, estimates a caller may use.
+
+use super::float::{lit, OracleFloat};
+use misalloc::{Estimate, Mixture, RunningMoments, SampleAllocator, TechniqueAccumulator, TechniqueMoments};
+
+/// The simplex tolerance: `|Σ α − 1| ≤ SUM_ULPS · N · ε`, with `Σ α` summed in
+/// index order as a caller would, in the crate's float type.
+///
+/// Why 4·N·ε is enough (ε = 2u, u the unit roundoff: 2⁻⁵³ in `f64`, 2⁻²⁴ in
+/// `f32`): `normalise` divides by the maximum (exact up to u per weight, and a
+/// common factor that cancels), sums N terms (relative error ≤ (N−1)u) and
+/// divides each by the sum (u each), so its `Σ ŵ` is within about N·u of 1.
+/// The floor step `α = f + (1 − N f) ŵ` adds ≤ 3u per weight relative to the
+/// result and 2u on the spare mass. Summing the α again here costs another
+/// (N−1)u. In all ≤ (2N + 4)u = (N + 2)ε ≤ 3Nε for N ≥ 1; 4Nε leaves margin
+/// for the second-order terms (`(N u)²`, below 10⁻¹¹ even in `f32`).
+/// `Mixture::uniform` (N roundings of 1/N) is within N·u.
+pub const SUM_ULPS: f64 = 4.0;
+
+/// Whether a floor is valid for `N` techniques as documented: `0 ≤ floor` and
+/// `N · floor ≤ 1`, checked as `floor ≤ 1/N` in `f64` (so the equal weights
+/// `1/N` are never below the floor; see the suite's fuzz_regressions), as the
+/// documentation of `Error::InvalidFloor` says.
+///
+/// The floor is widened to `f64` first (exactly). For an `f32` floor (24
+/// significant bits) and `N ≤ 8`, `N · floor` is then exact and the test is
+/// the real-arithmetic condition `N · floor ≤ 1`: `fl32(1/3) = 0.33333334` is
+/// *above* 1/3, so it is refused for N = 3, and `0.3333333`, the largest `f32`
+/// below 1/3, is the largest valid floor. For `f64` floors it is the check the
+/// crate makes, equal to the real condition for N = 1, 2, 3, 8 (`fl(1/N) ≤ 1/N`).
+pub fn floor_valid<F: OracleFloat>(n: usize, floor: F) -> bool {
+    let floor = floor.to_f64();
+    floor >= 0.0 && floor <= 1.0 / n as f64 && n as f64 * floor <= 1.0
+}
+
+/// `4 · N · ε` of the float type.
+pub fn simplex_tolerance<F: OracleFloat>(n: usize) -> f64 {
+    SUM_ULPS * n as f64 * F::eps()
+}
+
+/// α is on the simplex and at least `floor`: every α_i finite, `α_i ≥ floor`,
+/// `α_i ≥ 0`, `|Σ α − 1| ≤ 4 N ε` (Σ in `F`, in index order).
+pub fn mixture<const N: usize, F: OracleFloat>(m: &Mixture<N, F>, floor: F) {
+    let a = m.as_array();
+    let tol = simplex_tolerance::<F>(N);
+    let mut sum = F::ZERO;
+    for (i, &x) in a.iter().enumerate() {
+        assert!(x.is_finite(), "α[{i}] = {x:e} not finite: {a:?}");
+        assert!(x >= F::ZERO, "α[{i}] = {x:e} negative: {a:?}");
+        assert!(x >= floor, "α[{i}] = {x:e} below the floor {floor:e}: {a:?}");
+        assert!(x.to_f64() <= 1.0 + tol, "α[{i}] = {x:e} above 1: {a:?}");
+        sum += x;
+    }
+    let excess = sum.to_f64() - 1.0;
+    assert!(excess.abs() <= tol, "Σα − 1 = {excess:e} (bound {tol:e}): {a:?}");
+    assert_eq!(m.get(N), None);
+    for (i, &x) in a.iter().enumerate() {
+        assert_eq!(m.get(i).map(F::to_bits64), Some(x.to_bits64()));
+    }
+}
+
+/// A valid [`RunningMoments`]: mean finite and at most `MAX_ABS`, sum of squared
+/// deviations finite, non-negative and at most `MAX / 2`, and every derived
+/// statistic defined exactly when documented and never NaN.
+pub fn running<F: OracleFloat>(r: &RunningMoments<F>) {
+    let (n, mean, ssd) = (r.count(), r.mean(), r.sum_sq_dev());
+    assert!(n <= F::MAX_COUNT, "count {n} beyond the {} limit", F::NAME);
+    assert!(mean.is_finite() && mean.abs() <= F::MAX_ABS, "mean {mean:e}");
+    assert!(ssd >= F::ZERO && ssd <= F::MAX / lit(2.0), "ssd {ssd:e}");
+    if n == 0 {
+        assert_eq!(mean.to_bits64(), 0, "empty mean {mean:e}");
+        assert_eq!(ssd.to_bits64(), 0, "empty ssd {ssd:e}");
+    }
+    match r.variance() {
+        None => assert!(n < 2),
+        Some(v) => {
+            assert!(n >= 2);
+            assert!(v.is_finite() && v >= F::ZERO, "variance {v:e}");
+        }
+    }
+    match r.mean_square() {
+        None => assert_eq!(n, 0),
+        Some(m2) => assert!(n > 0 && m2.is_finite() && m2 >= F::ZERO, "mean square {m2:e}"),
+    }
+    match r.standard_error() {
+        None => assert!(n < 2),
+        Some(se) => assert!(n >= 2 && se.is_finite() && se >= F::ZERO, "standard error {se:e}"),
+    }
+}
+
+/// Estimated moments of one technique: defined from two samples on, every field
+/// finite, and the ones rules need to be non-negative are.
+pub fn technique<F: OracleFloat>(t: &TechniqueAccumulator<F>) {
+    let (eq, own) = (t.balance_stream(), t.own_stream());
+    assert_eq!(eq.count(), t.count());
+    assert_eq!(own.count(), t.count());
+    running(&eq);
+    running(&own);
+    match t.moments() {
+        None => assert!(t.count() < 2),
+        Some(m) => {
+            assert!(t.count() >= 2);
+            moments_valid(&m);
+        }
+    }
+}
+
+/// What accumulated moments must satisfy to be fed to a rule: all finite, all
+/// but the means non-negative.
+pub fn moments_valid<F: OracleFloat>(m: &TechniqueMoments<F>) {
+    for (name, x) in [("mu_eq", m.mu_eq), ("mu", m.mu)] {
+        assert!(x.is_finite(), "{name} = {x:e}");
+    }
+    for (name, x) in [
+        ("sigma_eq", m.sigma_eq),
+        ("m_eq", m.m_eq),
+        ("second_moment", m.second_moment),
+        ("variance", m.variance),
+    ] {
+        assert!(x.is_finite() && x >= F::ZERO, "{name} = {x:e}");
+    }
+}
+
+/// An estimate a caller may use: value finite, at least one sample, standard
+/// error (and variance) never NaN and never negative.
+pub fn estimate<F: OracleFloat>(e: &Estimate<F>) {
+    assert!(e.value.is_finite(), "estimate value {:e}", e.value);
+    assert!(!e.standard_error.is_nan(), "standard error NaN");
+    assert!(e.standard_error >= F::ZERO, "standard error {:e}", e.standard_error);
+    assert!(e.samples > 0);
+    assert!(!e.variance().is_nan());
+}
+
+/// Every invariant of a [`SampleAllocator`].
+pub fn allocator<const N: usize, F: OracleFloat>(s: &SampleAllocator<N, F>) {
+    let config = s.config();
+    assert!(config.validate().is_ok(), "a live state holds an invalid config");
+    mixture(s.mixture(), config.get_floor());
+    assert_eq!(s.alpha(), s.mixture().as_array());
+    let samples = s.samples();
+    for (i, n) in samples.iter().enumerate() {
+        let t = s.technique(i).expect("technique in range");
+        assert_eq!(t.count(), *n);
+        technique(t);
+        assert_eq!(s.moments(i), t.moments());
+    }
+    assert!(s.technique(N).is_none());
+    assert!(s.moments(N).is_none());
+    if let Some(e) = s.estimate() {
+        estimate(&e);
+        assert!(e.value.abs() <= F::MAX_ABS, "one-sample mean {:e}", e.value);
+        assert!(e.samples <= F::MAX_COUNT, "{} one-sample contributions", e.samples);
+        if e.samples >= 2 {
+            assert!(
+                e.standard_error.is_finite(),
+                "se {:e} with {} samples",
+                e.standard_error,
+                e.samples
+            );
+        } else {
+            assert_eq!(e.standard_error, F::INFINITY);
+        }
+    }
+}
