@@ -9,7 +9,8 @@
 //! * the laws of the functions that take a mixture: selection, the budgets,
 //!   the deterministic sequence, `from_weights` and `with_floor`
 //!   ([`select_checked`], [`sample_budget_checked`], [`cost_budget_checked`],
-//!   [`sequence_checked`], ...).
+//!   [`sequence_checked`], ...);
+//! * unchanged, bit for bit ([`assert_same_state`], [`same_bits`], ...).
 //!
 //! A violated law panics with a message saying what and on which input:
 //! proptest reports a panic as a failing case and shrinks it, libFuzzer as a
@@ -22,6 +23,7 @@ mod exact;
 mod fed_rng;
 mod float;
 mod laws;
+mod same;
 mod state;
 
 pub use exact::within_one;
@@ -31,6 +33,7 @@ pub use laws::{
     cost_budget_checked, from_weights_checked, sample_budget_checked, select_checked, select_rng_checked,
     sequence_checked, with_floor_checked,
 };
+pub use same::{assert_same, assert_same_state, bits, estimate_bits, same_bits};
 pub use state::{
     allocator, estimate, floor_valid, mixture, moments_valid, running, simplex_tolerance, technique, SUM_ULPS,
 };

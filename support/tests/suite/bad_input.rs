@@ -3,35 +3,12 @@
 //! bit. Then the degenerate rule cases of SPEC §3. `docs/bad-input.md` maps
 //! every class to its variant and its test here.
 
-use std::fmt::Debug;
-
 use misalloc::{
     allocate, cost_budget, one_sample_balance, sample_budget, Batch, Config, Error, Estimate, Mixture, Rule,
     RunningEstimate, RunningMoments, SampleAllocator, TechniqueMoments, Update, MAX_ABS,
 };
+use misalloc_support::oracle::{assert_same, assert_same_state};
 use misalloc_support::spec::{self, Example};
-
-/// `==` and `Debug` equal: every float field (private ones too) has the same
-/// bits. `Debug` for `f64` round-trips exactly and keeps the sign of zero,
-/// which `==` does not see; `==` also fails on NaN, which must never be stored.
-fn assert_same<T: PartialEq + Debug>(before: &T, after: &T, what: &str) {
-    assert!(before == after, "{what}: changed\n{before:?}\n{after:?}");
-    assert_eq!(format!("{before:?}"), format!("{after:?}"), "{what}: bits changed");
-}
-
-fn assert_same_state<const N: usize>(before: &SampleAllocator<N>, after: &SampleAllocator<N>, what: &str) {
-    assert_same(before, after, what);
-    assert_eq!(
-        before.alpha().map(f64::to_bits),
-        after.alpha().map(f64::to_bits),
-        "{what}: α bits"
-    );
-    let bits = |s: &SampleAllocator<N>| {
-        s.estimate()
-            .map(|e| (e.value.to_bits(), e.standard_error.to_bits(), e.samples))
-    };
-    assert_eq!(bits(before), bits(after), "{what}: estimate bits");
-}
 
 /// A state that has learned from 60 samples of SPEC Example 1 and updated
 /// once, so α is not the initial equal mixture and nothing is trivially zero.

@@ -2,12 +2,11 @@
 //! `RunningEstimate`.
 
 use misalloc::{Batch, Error, Estimate, RunningEstimate, RunningMoments};
-use misalloc_support::oracle;
+use misalloc_support::oracle::{self, same_bits};
 use proptest::collection::vec;
 use proptest::prelude::*;
 
 use super::config_persisting_to;
-use super::exact::same_bits;
 use super::float::TestFloat;
 use super::stream::{raw_of, stream_of, Raw, Stream};
 

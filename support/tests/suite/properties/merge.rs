@@ -2,12 +2,11 @@
 //! the identity, and an overflowing merge changes nothing.
 
 use misalloc::{Config, Error, Estimate, Rule, RunningMoments, SampleAllocator};
-use misalloc_support::oracle;
+use misalloc_support::oracle::{self, assert_same_state, bits, estimate_bits, same_bits};
 use proptest::collection::vec;
 use proptest::prelude::*;
 
 use super::config_persisting_to;
-use super::exact::{assert_same_state, bits, estimate_bits, same_bits};
 use super::float::TestFloat;
 use super::state_machine::{ops, run_ops, Op};
 use super::stream::{clean_raw_of, moderate_stream, raw_of, stream_of, Raw, Stream};
@@ -167,7 +166,7 @@ fn merge_empty_is_identity<const N: usize, F: TestFloat>(
     let empty = SampleAllocator::new(config).expect("valid config");
     let mut merged = state;
     merged.merge(&empty)?;
-    assert_same_state(&state, &merged, "state.merge(empty)")?;
+    assert_same_state(&state, &merged, "state.merge(empty)");
     let mut copy = empty;
     copy.merge(&state)?;
     for i in 0..N {
@@ -200,7 +199,7 @@ fn merge_overflow<F: TestFloat>(stream: Stream, scale: f64, a: &[Raw<F>], b: &[R
         Ok(()) => oracle::allocator(&x),
         Err(e) => {
             prop_assert_eq!(e, Error::Overflow);
-            assert_same_state(&before, &x, "merge overflow")?;
+            assert_same_state(&before, &x, "merge overflow");
         }
     }
     Ok(())

@@ -4,12 +4,11 @@
 use std::fmt::Debug;
 
 use misalloc::{spent, Batch, Config, Error, Mixture, Rule, SampleAllocator, Update};
-use misalloc_support::oracle;
+use misalloc_support::oracle::{self, assert_same_state, bits, estimate_bits, same_bits};
 use proptest::collection::vec;
 use proptest::prelude::*;
 
 use super::config_persisting_to;
-use super::exact::{assert_same_state, bits, estimate_bits, same_bits};
 use super::float::TestFloat;
 use super::stream::{raw_of, stream_of, Corrupt, Raw, Stream};
 use super::values::config_of;
@@ -101,7 +100,7 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                         let n = before.estimate().map_or(0, |e| e.samples);
                         prop_assert_eq!(self.mis.estimate().map(|e| e.samples), Some(n + 1));
                     }
-                    Err(_) => assert_same_state(&before, &self.mis, "record error")?,
+                    Err(_) => assert_same_state(&before, &self.mis, "record error"),
                 }
             }
             Op::Learn(raw) => {
@@ -113,14 +112,14 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                     }
                     Err(e) => {
                         prop_assert_ne!(e, Error::ZeroMixtureDensity);
-                        assert_same_state(&before, &self.mis, "learn error")?;
+                        assert_same_state(&before, &self.mis, "learn error");
                     }
                 }
             }
             Op::Update => {
                 let outcome = self.mis.update();
                 if outcome != Update::Updated {
-                    assert_same_state(&before, &self.mis, "update without change")?;
+                    assert_same_state(&before, &self.mis, "update without change");
                 }
                 let warm = before.samples().iter().all(|&n| n >= before.config().get_warmup());
                 let expected_skip = if before.is_frozen() {
@@ -159,7 +158,7 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                     }
                     Err(e) => {
                         prop_assert_eq!(e, Error::Overflow);
-                        assert_same_state(&before, &self.mis, "merge error")?;
+                        assert_same_state(&before, &self.mis, "merge error");
                     }
                 }
             }
@@ -178,7 +177,7 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                         prop_assert_eq!(self.batch.recorded(t), batch_before.recorded(t) + 1);
                     }
                     Err(_) => {
-                        assert_same_state(&before, &self.mis, "record_batch error")?;
+                        assert_same_state(&before, &self.mis, "record_batch error");
                         prop_assert!(
                             same_bits(&batch_before, &self.batch),
                             "record_batch error changed the batch"
@@ -301,7 +300,7 @@ fn determinism<const N: usize, F: TestFloat>(
 ) -> Result<(), TestCaseError> {
     let a = run_ops(config, stream, ops)?;
     let b = run_ops(config, stream, ops)?;
-    assert_same_state(&a.mis, &b.mis, "determinism")?;
+    assert_same_state(&a.mis, &b.mis, "determinism");
     if batch {
         prop_assert!(same_bits(&a.batch, &b.batch));
     }

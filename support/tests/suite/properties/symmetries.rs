@@ -3,11 +3,11 @@
 use std::fmt::Debug;
 
 use misalloc::{allocate, Config, Error, Rule, SampleAllocator, TechniqueMoments, MEQ_EFFICIENT_ITERATIONS};
+use misalloc_support::oracle::bits;
 use proptest::collection::vec;
 use proptest::prelude::*;
 
 use super::config_persisting_to;
-use super::exact::bits;
 use super::stream::{clean_raw, moderate_stream, Raw, Stream};
 use super::values::{config, costs};
 use super::EPS;

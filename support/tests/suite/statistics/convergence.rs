@@ -4,6 +4,7 @@
 //! whole adaptive process is deterministic: the same seed gives the same bits.
 
 use misalloc::{allocate, Config, Estimate, Rule, RunningEstimate, SampleAllocator, TechniqueMoments};
+use misalloc_support::oracle::estimate_bits;
 use misalloc_support::spec::{self, Example};
 use misalloc_support::stats::{self, Summary};
 
@@ -190,10 +191,6 @@ fn mixed_run(rule: Rule, seed: u64) -> (Vec<[f64; 3]>, SampleAllocator<3>, Estim
     (alphas, mis, mis.estimate().unwrap(), running.estimate().unwrap())
 }
 
-fn bits(e: &Estimate) -> (u64, u64, u64) {
-    (e.value.to_bits(), e.standard_error.to_bits(), e.samples)
-}
-
 #[test]
 fn the_same_seed_gives_the_same_bits() {
     for rule in Rule::ALL {
@@ -202,12 +199,20 @@ fn the_same_seed_gives_the_same_bits() {
         let to_bits = |v: &[[f64; 3]]| v.iter().map(|a| a.map(f64::to_bits)).collect::<Vec<_>>();
         assert_eq!(to_bits(&alphas_a), to_bits(&alphas_b), "{rule:?}");
         assert_eq!(state_a, state_b, "{rule:?}");
-        assert_eq!(bits(&one_a), bits(&one_b), "{rule:?}");
-        assert_eq!(bits(&batches_a), bits(&batches_b), "{rule:?}");
+        assert_eq!(estimate_bits(Some(one_a)), estimate_bits(Some(one_b)), "{rule:?}");
+        assert_eq!(
+            estimate_bits(Some(batches_a)),
+            estimate_bits(Some(batches_b)),
+            "{rule:?}"
+        );
         // And the test can tell runs apart: another seed gives other numbers.
         let (_, _, one_c, batches_c) = mixed_run(rule, 43);
-        assert_ne!(bits(&one_a), bits(&one_c), "{rule:?}");
-        assert_ne!(bits(&batches_a), bits(&batches_c), "{rule:?}");
+        assert_ne!(estimate_bits(Some(one_a)), estimate_bits(Some(one_c)), "{rule:?}");
+        assert_ne!(
+            estimate_bits(Some(batches_a)),
+            estimate_bits(Some(batches_c)),
+            "{rule:?}"
+        );
         if rule != Rule::Equal {
             // α itself moved during the run (it starts equal).
             assert!(alphas_a.iter().any(|a| *a != [1.0 / 3.0; 3]), "{rule:?}");
