@@ -4,11 +4,11 @@
 use std::fmt::Debug;
 
 use misalloc::{spent, Batch, Config, Error, Mixture, Rule, SampleAllocator, Update};
+use misalloc_support::oracle::{self, assert_same_state, bits, estimate_bits, same_bits};
 use proptest::collection::vec;
 use proptest::prelude::*;
 
 use super::config_persisting_to;
-use super::exact::{assert_same_state, bits, estimate_bits, same_bits};
 use super::float::TestFloat;
 use super::stream::{raw_of, stream_of, Corrupt, Raw, Stream};
 use super::values::config_of;
@@ -71,66 +71,6 @@ pub(super) fn ops<F: TestFloat>(n: usize) -> impl Strategy<Value = Vec<Op<F>>> {
     vec(op::<F>(n), 0..160)
 }
 
-/// `Σ α_i` is 1 within `4 N ε`.
-///
-/// `normalise` computes `α_i = fl(s_i / T)` with `T = fl(Σ s_i)` (relative error
-/// `(N − 1) u`), so `Σ α_i = 1 ± N u` to first order; the floor step
-/// `fl(floor + fl(spare · α_i))` with `spare = fl(1 − fl(N · floor))` adds at
-/// most `(2N + 2) u`, and this test's own summation (in the state's type)
-/// `(N − 1) u`: in all `(4N + 1) u ≤ 4 N ε`, with `ε` the type's (second-order
-/// terms, `(N u)²`, are below `10⁻¹¹` even in `f32`).
-fn simplex_tolerance<F: TestFloat>(n: usize) -> f64 {
-    4.0 * n as f64 * F::EPS
-}
-
-/// α finite, `≥ floor` (so `≥ 0`), on the simplex within [`simplex_tolerance`].
-pub(super) fn check_alpha<const N: usize, F: TestFloat>(alpha: &[F; N], floor: F) -> Result<(), TestCaseError> {
-    prop_assert!(
-        alpha.iter().all(|a| a.is_finite() && *a >= floor && *a >= F::ZERO),
-        "alpha {alpha:?} floor {floor:e}"
-    );
-    let sum = alpha.iter().fold(F::ZERO, |s, &a| s + a).to_f64();
-    prop_assert!(
-        (sum - 1.0).abs() <= simplex_tolerance::<F>(N),
-        "alpha {alpha:?} sums to 1 + {:e}",
-        sum - 1.0
-    );
-    Ok(())
-}
-
-/// Every observable of the state is finite and consistent.
-pub(super) fn check_state<const N: usize, F: TestFloat>(s: &SampleAllocator<N, F>) -> Result<(), TestCaseError> {
-    check_alpha(s.alpha(), s.config().floor())?;
-    if let Some(e) = s.estimate() {
-        prop_assert!(
-            e.value.is_finite() && e.standard_error >= F::ZERO && e.samples > 0,
-            "{e:?}"
-        );
-        prop_assert_eq!(e.standard_error.is_infinite(), e.samples < 2);
-    }
-    for i in 0..N {
-        let t = s.technique(i).expect("in range");
-        for stream in [t.balance_stream(), t.own_stream()] {
-            prop_assert!(
-                stream.mean().is_finite() && stream.mean().abs() <= F::MAX_ABS,
-                "{stream:?}"
-            );
-            prop_assert!(
-                stream.sum_sq_dev().is_finite() && stream.sum_sq_dev() >= F::ZERO,
-                "{stream:?}"
-            );
-        }
-        if let Some(m) = s.moments(i) {
-            prop_assert!(m.mu_eq.is_finite() && m.mu.is_finite(), "{m:?}");
-            for x in [m.sigma_eq, m.m_eq, m.second_moment, m.variance] {
-                prop_assert!(x.is_finite() && x >= F::ZERO, "{m:?}");
-            }
-        }
-    }
-    prop_assert!(s.technique(N).is_none() && s.moments(N).is_none());
-    Ok(())
-}
-
 pub(super) struct World<const N: usize, F: TestFloat = f64> {
     pub(super) mis: SampleAllocator<N, F>,
     pub(super) batch: Batch<N, F>,
@@ -160,7 +100,7 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                         let n = before.estimate().map_or(0, |e| e.samples);
                         prop_assert_eq!(self.mis.estimate().map(|e| e.samples), Some(n + 1));
                     }
-                    Err(_) => assert_same_state(&before, &self.mis, "record error")?,
+                    Err(_) => assert_same_state(&before, &self.mis, "record error"),
                 }
             }
             Op::Learn(raw) => {
@@ -172,14 +112,14 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                     }
                     Err(e) => {
                         prop_assert_ne!(e, Error::ZeroMixtureDensity);
-                        assert_same_state(&before, &self.mis, "learn error")?;
+                        assert_same_state(&before, &self.mis, "learn error");
                     }
                 }
             }
             Op::Update => {
                 let outcome = self.mis.update();
                 if outcome != Update::Updated {
-                    assert_same_state(&before, &self.mis, "update without change")?;
+                    assert_same_state(&before, &self.mis, "update without change");
                 }
                 let warm = before
                     .samples()
@@ -221,7 +161,7 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                     }
                     Err(e) => {
                         prop_assert_eq!(e, Error::Overflow);
-                        assert_same_state(&before, &self.mis, "merge error")?;
+                        assert_same_state(&before, &self.mis, "merge error");
                     }
                 }
             }
@@ -240,7 +180,7 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                         prop_assert_eq!(self.batch.recorded(t), batch_before.recorded(t) + 1);
                     }
                     Err(_) => {
-                        assert_same_state(&before, &self.mis, "record_batch error")?;
+                        assert_same_state(&before, &self.mis, "record_batch error");
                         prop_assert!(
                             same_bits(&batch_before, &self.batch),
                             "record_batch error changed the batch"
@@ -267,7 +207,8 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                 }
             },
         }
-        check_state(&self.mis)
+        oracle::allocator(&self.mis);
+        Ok(())
     }
 
     /// A successful record/learn added one sample to technique `t` and nothing
@@ -290,7 +231,7 @@ pub(super) fn run_ops<const N: usize, F: TestFloat>(
     ops: &[Op<F>],
 ) -> Result<World<N, F>, TestCaseError> {
     let mut world = World::new(config, stream);
-    check_state(&world.mis)?;
+    oracle::allocator(&world.mis);
     prop_assert_eq!(bits(world.mis.alpha()), bits(Mixture::<N, F>::equal().as_array()));
     for op in ops {
         world.apply(op)?;
@@ -362,7 +303,7 @@ fn determinism<const N: usize, F: TestFloat>(
 ) -> Result<(), TestCaseError> {
     let a = run_ops(config, stream, ops)?;
     let b = run_ops(config, stream, ops)?;
-    assert_same_state(&a.mis, &b.mis, "determinism")?;
+    assert_same_state(&a.mis, &b.mis, "determinism");
     if batch {
         prop_assert!(same_bits(&a.batch, &b.batch));
     }
