@@ -6,7 +6,7 @@ output). Times are criterion's median per iteration, divided by the
 elements per iteration where a benchmark declares a throughput, so every
 time is per call. Ratios are to the baseline measured in the same run.
 
-    cargo bench --bench misalloc && python3 benches/summary.py
+    cargo bench --bench misalloc && python3 demos/bench/summary.py
 """
 
 import json

@@ -47,7 +47,7 @@ pub const CASES: [Case; 12] = [
 /// Exact steps behind the "exact α" of [`Rule::Optimal`]: the optimum of
 /// Example 1 lies on the boundary (α_1 = 0), where the multiplicative steps
 /// converge sublinearly, and 1000 steps bring `V1` within 0.005 of 22.71
-/// (`tests/optimal.rs`).
+/// (the suite's `optimal` module).
 pub const OPTIMAL_EXACT_STEPS: usize = 1000;
 
 const fn case(label: &'static str, rule: Rule, with_costs: bool) -> Case {
@@ -572,7 +572,7 @@ pub struct TargetRow {
 }
 
 /// The realised figures behind the target tables (the shared `adaptive_runs`,
-/// as in `examples/optimal.rs`): for every setting of
+/// as in the `optimal` example): for every setting of
 /// [`TARGETS`] and rule of [`TARGET_RULES`], `plan.target_runs` seeded runs
 /// of [`adaptive_runs::SAMPLES`] samples, floor [`adaptive_runs::FLOOR`],
 /// of the one-sample loop (update every [`adaptive_runs::UPDATE_EVERY`]) and

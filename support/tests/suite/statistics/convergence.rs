@@ -123,7 +123,7 @@ fn adaptive_alpha_converges_to_the_exact_moment_alpha() {
         }
     }
     // Example 3: the rules whose moments are finite there (1/v and 1/m² see an
-    // infinite m²_3 and converge only logarithmically, see tests/heavy_tail.rs).
+    // infinite m²_3 and converge only logarithmically, see the heavy_tail module).
     for rule in [Rule::SigmaEq, Rule::MEq, Rule::MEqEfficient] {
         for costs in [[1.0; 3], spec::COSTS] {
             settings.push((Example::Three, rule, costs));

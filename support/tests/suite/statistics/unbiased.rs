@@ -11,9 +11,9 @@
 //! that depended on the batch's own samples could bias the combination).
 //!
 //! Separate runs check that the reported standard errors stay honest under
-//! adaptation (the fixed-α case is in `tests/variance.rs`).
+//! adaptation (the fixed-α case is in the `variance` module).
 //!
-//! Fixed-α unbiasedness of the three estimators is checked in `tests/variance.rs`
+//! Fixed-α unbiasedness of the three estimators is checked in the `variance` module
 //! on the runs that also measure their variance.
 
 use misalloc::{Config, Estimate, Rule, RunningEstimate, SampleAllocator};
