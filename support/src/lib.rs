@@ -1,5 +1,5 @@
 //! What misalloc's tests, examples, demos, fuzz targets and firmware share, in
-//! one crate so that there is one copy of each (none is included by `#[path]`):
+//! one crate so that there is one copy of each, not a file included by path:
 //! SPEC §6's examples ([`spec`]), the statistics ([`stats`]), the adaptive-run
 //! harness ([`adaptive_runs`]), the paper's experiment ([`experiment`]), the
 //! invariant oracle of the property tests and fuzz targets ([`oracle`]), and the
