@@ -5,21 +5,13 @@
 //! ulps above `1/N`.
 
 use approx::assert_relative_eq;
-use misalloc::{optimal_step, Batch, Config, Error, Float, Mixture, Rule, SampleAllocator, Update};
-
-/// The machine epsilon of `F`, as `f64`.
-fn epsilon<F: Float>() -> f64 {
-    if core::mem::size_of::<F>() == 4 {
-        f64::from(f32::EPSILON)
-    } else {
-        f64::EPSILON
-    }
-}
+use misalloc::{optimal_step, Batch, Config, Error, Mixture, Rule, SampleAllocator, Update};
+use misalloc_support::oracle::OracleFloat;
 
 /// `Batch::new([10 000, 1])` with every sample at `f = 10 · p`, `p` so large
 /// that `Σ_k N_k p_k` overflows: the balance estimate is `Σ_i N_i · 10 / Σ_k N_k
 /// = 10` (each term is `N_i f / Σ_k N_k p_k`), to a few roundings.
-fn overflowing_batch<F: Float>(pdf: F) {
+fn overflowing_batch<F: OracleFloat>(pdf: F) {
     let f = pdf * F::from_f64(10.0);
     let pdfs = [pdf, pdf];
     let mut batch = Batch::<2, F>::new([10_000, 1]);
@@ -34,7 +26,7 @@ fn overflowing_batch<F: Float>(pdf: F) {
     let estimate = batch.balance().unwrap();
     // Each term is one quotient of two rounded sums; the mean of equal terms is
     // exact; two means are added: a few ulps in all.
-    assert_relative_eq!(estimate.value.into_f64(), 10.0, max_relative = 8.0 * epsilon::<F>());
+    assert_relative_eq!(estimate.value.into_f64(), 10.0, max_relative = 8.0 * F::eps());
     assert_eq!(through_allocator.balance().unwrap(), estimate);
 }
 
@@ -47,7 +39,7 @@ fn balance_estimate_survives_an_overflowing_weighted_sum() {
 /// Every pdf subnormal (`q_α` underflows when summed as written): `record`,
 /// `learn`, `Batch::record` and `one_sample_balance` all accept the sample,
 /// and `f/q` is exact.
-fn subnormal_pdfs<F: Float>() {
+fn subnormal_pdfs<F: OracleFloat>() {
     let tiny = F::MIN_SUBNORMAL;
     let pdfs = [tiny, tiny];
     let mut mis = SampleAllocator::<2, F>::new(Config::new(Rule::MEq)).unwrap();
@@ -78,7 +70,7 @@ fn subnormal_pdfs_are_accepted_on_every_path() {
 /// `f`. The two differ only by the roundings of the scaling and of the step's
 /// few operations. (With `μ²` beyond the float range and `G` within it, `G`
 /// is small beside `μ²`: the step then shrinks every weight alike.)
-fn optimal_step_with_huge_mean<F: Float>(mu: F, scale: F) {
+fn optimal_step_with_huge_mean<F: OracleFloat>(mu: F, scale: F) {
     let current = Mixture::<3, F>::from_weights([F::ONE, F::from_f64(2.0), F::from_f64(3.0)]).unwrap();
     let costs = [F::ONE; 3];
     let gradient = [0.5, 1.5, 1.0].map(F::from_f64);
@@ -87,7 +79,7 @@ fn optimal_step_with_huge_mean<F: Float>(mu: F, scale: F) {
     let stepped = optimal_step(&current, &huge, mu, &costs, F::ZERO).unwrap();
     let reference = optimal_step(&current, &gradient, mu / scale, &costs, F::ZERO).unwrap();
     for (a, b) in stepped.as_array().iter().zip(reference.as_array()) {
-        assert_relative_eq!(a.into_f64(), b.into_f64(), max_relative = 64.0 * epsilon::<F>());
+        assert_relative_eq!(a.into_f64(), b.into_f64(), max_relative = 64.0 * F::eps());
     }
 }
 
@@ -104,7 +96,7 @@ fn optimal_step_takes_a_mean_whose_square_overflows() {
 /// A sample whose gradient term `(f/q)² p/q` overflows (`f/q` near its limit,
 /// `q` tiny) is accepted under `misalloc::Strategy::Optimal` exactly as under every other
 /// rule, and the next update still moves α.
-fn optimal_accepts_what_every_rule_accepts<F: Float>(f: F, pdf: F) {
+fn optimal_accepts_what_every_rule_accepts<F: OracleFloat>(f: F, pdf: F) {
     let pdfs = [pdf, pdf];
     let mut by_rule = misalloc::Strategy::ALL.map(|rule| {
         SampleAllocator::<2, F>::new(Config::new(rule).with_warmup(misalloc::Warmup::new(2).unwrap())).unwrap()
