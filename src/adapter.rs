@@ -1,13 +1,13 @@
 //! The part of a [`crate::SampleAllocator`] that turns what the samples taught
 //! into the next `α`: the strategy's own state and the frozen flag.
 
-use crate::accumulator::TechniqueAccumulator;
 use crate::allocator::Update;
 use crate::config::Config;
 use crate::density::{weighted_density, weighted_ratio};
 use crate::error::Error;
 use crate::estimator::sealed::Residual;
 use crate::float::Float;
+use crate::memory::Memory;
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
 use crate::multichannel::multichannel_step;
@@ -159,10 +159,10 @@ impl<const N: usize, F: Float> Adapter<N, F> {
     /// Recomputes `mixture` from the techniques' moments (and, under
     /// [`Strategy::Optimal`], the gradient window, which then starts again),
     /// unless frozen, warming up or without information (see [`Update`]).
-    pub(crate) fn update<R: Residual<N, F>>(
+    pub(crate) fn update<R: Residual<N, F>, M: Memory<N, F>>(
         &mut self,
         config: &Config<N, F>,
-        techniques: &[TechniqueAccumulator<F>; N],
+        techniques: &M,
         mixture: &mut Mixture<N, F>,
         estimator: R,
     ) -> Update {
@@ -171,9 +171,9 @@ impl<const N: usize, F: Float> Adapter<N, F> {
         }
         let warm = u64::from(config.warmup().samples());
         let mut moments = [TechniqueMoments::<F>::default(); N];
-        for (m, t) in moments.iter_mut().zip(techniques) {
-            match t.moments() {
-                Some(found) if t.count() >= warm => *m = found,
+        for (i, m) in moments.iter_mut().enumerate() {
+            match techniques.moments(i) {
+                Some(found) if techniques.count(i) >= warm => *m = found,
                 _ => return Update::WarmingUp,
             }
         }
@@ -189,7 +189,9 @@ impl<const N: usize, F: Float> Adapter<N, F> {
                 // With control variates the objective's mean is that of the
                 // residual, μ − Σ β_k.
                 let mu = moments.iter().fold(F::ZERO, |s, m| s + m.mu_eq) - estimator.shift();
-                let total = techniques.iter().fold(0u64, |s, t| s.saturating_add(t.count()));
+                // With forgetting, the weight remembered: the schedule's
+                // horizon is what the moments still hold.
+                let total = techniques.remembered();
                 // With control variates the steps stay full (measured: the
                 // schedule slows the approach to the joint optimum there).
                 let halvings = if R::REFITS {

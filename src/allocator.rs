@@ -1,7 +1,7 @@
 //! The streaming state a sampling loop feeds: it learns each technique's
 //! moments and decides how the next samples are split.
 
-use crate::accumulator::{RunningMoments, TechniqueAccumulator};
+use crate::accumulator::RunningMoments;
 use crate::adapter::Adapter;
 use crate::budget::{cost_budget, sample_budget};
 use crate::config::Config;
@@ -9,9 +9,10 @@ use crate::error::Error;
 use crate::estimator::Estimator;
 use crate::estimators::{Batch, BatchControls, Estimate};
 use crate::float::Float;
+use crate::memory::{Cumulative, Memory};
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
-use crate::sample::{check, CheckedSample};
+use crate::sample::check;
 use crate::selection::{select, select_rng};
 
 /// What [`SampleAllocator::update`] did.
@@ -29,7 +30,8 @@ pub enum Update {
 
 /// The adaptive allocator: fixed-size state, no allocation, no panic.
 ///
-/// It holds the configuration, one [`TechniqueAccumulator`] per technique, the
+/// It holds the configuration, what it learned of each technique (one
+/// [`crate::TechniqueAccumulator`] per technique by default), the
 /// current [`Mixture`] `α` (equal at first) and the running one-sample
 /// estimate. `α` changes only in [`SampleAllocator::update`], and only as a
 /// pure function of the accumulated moments: the same samples in the same
@@ -56,10 +58,20 @@ pub enum Update {
 /// [`crate::ControlVariates`] or [`crate::PrecisionWeighted`] on request. The
 /// state holds only the one it names, so the default state carries no
 /// control-variate co-moments.
+///
+/// The fourth is its [`Memory`]: every sample with equal weight
+/// ([`Cumulative`], the default), or exponentially forgotten
+/// ([`crate::Forgetting`], [`SampleAllocator::with_memory`]) for an integrand
+/// that changes while it is sampled.
 #[derive(Clone, Debug, PartialEq)]
-pub struct SampleAllocator<const N: usize, F: Float = f64, E: Estimator<N, F> = RunningMoments<F>> {
+pub struct SampleAllocator<
+    const N: usize,
+    F: Float = f64,
+    E: Estimator<N, F> = RunningMoments<F>,
+    M: Memory<N, F> = Cumulative<N, F>,
+> {
     config: Config<N, F>,
-    techniques: [TechniqueAccumulator<F>; N],
+    techniques: M,
     mixture: Mixture<N, F>,
     estimator: E,
     adapter: Adapter<N, F>,
@@ -82,6 +94,25 @@ impl<const N: usize, F: Float> SampleAllocator<N, F> {
     }
 }
 
+impl<const N: usize, F: Float, M: Memory<N, F>> SampleAllocator<N, F, RunningMoments<F>, M> {
+    /// A fresh state with equal `α`, the default estimator and the memory
+    /// `memory`: [`crate::Forgetting`] to follow an integrand that changes.
+    ///
+    /// ```
+    /// use misalloc::{Config, Forgetting, HalfLife, Rule, SampleAllocator};
+    /// let mis = SampleAllocator::with_memory(Config::<3>::new(Rule::MEq), Forgetting::new(HalfLife::new(10_000)?))?;
+    /// assert_eq!(mis.memory().half_life().samples(), 10_000);
+    /// # Ok::<(), misalloc::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// Those of [`SampleAllocator::new`].
+    pub fn with_memory(config: Config<N, F>, memory: M) -> Result<Self, Error> {
+        Self::with_estimator_and_memory(config, memory)
+    }
+}
+
 impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
     /// A fresh state with equal `α` and the estimator `E`:
     /// `SampleAllocator::<3, f64, ControlVariates<3>>::with_estimator(config)`.
@@ -97,16 +128,37 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
     ///
     /// Those of [`SampleAllocator::new`].
     pub fn with_estimator(config: Config<N, F>) -> Result<Self, Error> {
+        Self::with_estimator_and_memory(config, Cumulative::new())
+    }
+}
+
+impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAllocator<N, F, E, M> {
+    /// A fresh state with equal `α`, the estimator `E` and the memory `memory`.
+    ///
+    /// ```
+    /// use misalloc::{Config, ControlVariates, Forgetting, HalfLife, Rule, SampleAllocator};
+    /// let mis = SampleAllocator::<3, f32, ControlVariates<3, f32>, Forgetting<3, f32>>::with_estimator_and_memory(
+    ///     Config::new(Rule::MEq),
+    ///     Forgetting::new(HalfLife::new(4096)?),
+    /// )?;
+    /// assert_eq!(mis.samples(), [0; 3]);
+    /// # Ok::<(), misalloc::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// Those of [`SampleAllocator::new`].
+    pub fn with_estimator_and_memory(config: Config<N, F>, memory: M) -> Result<Self, Error> {
         config.validate()?;
-        Ok(Self::without_samples(config, Mixture::equal(), false))
+        Ok(Self::without_samples(config, memory.forked(), Mixture::equal(), false))
     }
 
-    /// A state that has seen no sample, with the given configuration, `α` and
-    /// frozen flag.
-    fn without_samples(config: Config<N, F>, mixture: Mixture<N, F>, frozen: bool) -> Self {
+    /// A state that has seen no sample, with the given configuration, memory
+    /// settings, `α` and frozen flag.
+    fn without_samples(config: Config<N, F>, techniques: M, mixture: Mixture<N, F>, frozen: bool) -> Self {
         SampleAllocator {
             config,
-            techniques: core::array::from_fn(|_| TechniqueAccumulator::new()),
+            techniques,
             mixture,
             estimator: E::empty(),
             adapter: Adapter::new(frozen),
@@ -130,7 +182,12 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
     /// ```
     #[must_use]
     pub fn fork(&self) -> Self {
-        Self::without_samples(self.config, self.mixture, self.adapter.is_frozen())
+        Self::without_samples(
+            self.config,
+            self.techniques.forked(),
+            self.mixture,
+            self.adapter.is_frozen(),
+        )
     }
 
     /// The configuration.
@@ -148,19 +205,27 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
         self.mixture.as_array()
     }
 
-    /// The accumulator of one technique, `None` out of range.
-    pub fn technique(&self, technique: usize) -> Option<&TechniqueAccumulator<F>> {
-        self.techniques.get(technique)
+    /// What the state keeps of one technique (a [`crate::TechniqueAccumulator`] by
+    /// default), `None` out of range.
+    pub fn technique(&self, technique: usize) -> Option<&M::Technique> {
+        self.techniques.technique(technique)
     }
 
-    /// The estimated moments of one technique, `None` out of range or below two samples.
+    /// What the state keeps of every technique: its [`Memory`].
+    pub const fn memory(&self) -> &M {
+        &self.techniques
+    }
+
+    /// The estimated moments of one technique, `None` out of range or below
+    /// two samples (with [`crate::Forgetting`], while its weights allow no variance).
     pub fn moments(&self, technique: usize) -> Option<TechniqueMoments<F>> {
-        self.techniques.get(technique)?.moments()
+        self.techniques.moments(technique)
     }
 
-    /// The number of samples each technique has learned from.
+    /// The number of samples each technique has learned from (with
+    /// [`crate::Forgetting`], forgotten or not).
     pub fn samples(&self) -> [u64; N] {
-        self.techniques.each_ref().map(TechniqueAccumulator::count)
+        core::array::from_fn(|i| self.techniques.count(i))
     }
 
     /// One-sample model: records a sample that technique `technique` drew from
@@ -181,7 +246,9 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
     /// with an ordinary `f` end).
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<F, Error> {
         let sample = check(technique, f, pdfs)?;
-        let learned = self.learned(&sample)?;
+        let learned = self
+            .techniques
+            .staged(sample.technique, sample.f_over_sum, sample.f_over_own)?;
         let (ratio, adapter) = self.adapter.observe_recorded(
             self.config.strategy(),
             &self.mixture,
@@ -204,7 +271,10 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
     /// (and an `f/q_α` beyond the float range, which only the one-sample
     /// estimate needs); nothing changes on error.
     pub fn learn(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
-        let learned = self.learned(&check(technique, f, pdfs)?)?;
+        let sample = check(technique, f, pdfs)?;
+        let learned = self
+            .techniques
+            .staged(sample.technique, sample.f_over_sum, sample.f_over_own)?;
         let adapter = self.adapter.observe_learned(
             self.config.strategy(),
             &self.mixture,
@@ -230,7 +300,9 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
         pdfs: &[F; N],
     ) -> Result<(), Error> {
         let sample = check(technique, f, pdfs)?;
-        let learned = self.learned(&sample)?;
+        let learned = self
+            .techniques
+            .staged(sample.technique, sample.f_over_sum, sample.f_over_own)?;
         let staged = batch.staged(&sample, f, pdfs)?;
         let adapter = self.adapter.observe_learned(
             self.config.strategy(),
@@ -244,23 +316,11 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
         Ok(())
     }
 
-    /// The checked sample's technique and its accumulator with the sample
-    /// added, computed aside so that a later error can still leave `self` as it was.
-    fn learned(&self, sample: &CheckedSample<F>) -> Result<(usize, TechniqueAccumulator<F>), Error> {
-        let technique = sample.technique;
-        let current = self
-            .techniques
-            .get(technique)
-            .ok_or(Error::TechniqueOutOfRange { technique, count: N })?;
-        Ok((technique, current.pushed(sample.f_over_sum, sample.f_over_own)?))
-    }
-
-    /// Commits a learned accumulator and, where the strategy observed the
-    /// sample, the adapter with it.
-    fn commit(&mut self, (technique, accumulator): (usize, TechniqueAccumulator<F>), adapter: Option<Adapter<N, F>>) {
-        if let Some(slot) = self.techniques.get_mut(technique) {
-            *slot = accumulator;
-        }
+    /// Commits what the memory learned of a sample (staged aside, so that a
+    /// later error could still leave `self` as it was) and, where the
+    /// strategy observed the sample, the adapter with it.
+    fn commit(&mut self, learned: M::Staged, adapter: Option<Adapter<N, F>>) {
+        self.techniques.commit(learned);
         if let Some(adapter) = adapter {
             self.adapter = adapter;
         }
@@ -353,6 +413,34 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
         self.estimator.estimate()
     }
 
+    /// The estimate of the current frame, and a new frame: returns
+    /// [`SampleAllocator::estimate`] over the samples recorded since the last
+    /// call (or the start) and empties the estimator, while what the state
+    /// learned (the techniques' moments, `α`, the strategy's window) stays.
+    /// For a loop whose integrand changes between frames, whose estimate of
+    /// each frame is wanted with its own standard error; `α` learns across
+    /// frames (with [`crate::Forgetting`], mostly from the recent ones).
+    ///
+    /// With [`crate::ControlVariates`] the new frame fits its own
+    /// coefficients; until it has a fit, [`crate::Strategy::Optimal`] steps on
+    /// `f` itself.
+    ///
+    /// ```
+    /// use misalloc::{Config, Rule, SampleAllocator};
+    /// let mut mis = SampleAllocator::<2>::new(Config::new(Rule::MEq))?;
+    /// mis.record(0, 1.0, &[1.0, 1.0])?;
+    /// mis.record(1, 3.0, &[1.0, 1.0])?;
+    /// assert_eq!(mis.take_estimate().map(|e| (e.value, e.samples)), Some((2.0, 2)));
+    /// assert_eq!(mis.take_estimate(), None);
+    /// assert_eq!(mis.samples(), [1, 1]);
+    /// # Ok::<(), misalloc::Error>(())
+    /// ```
+    pub fn take_estimate(&mut self) -> Option<Estimate<F>> {
+        let estimate = self.estimator.estimate();
+        self.estimator = E::empty();
+        estimate
+    }
+
     /// The estimator's state (the co-moments of [`crate::ControlVariates`], say).
     pub const fn estimator(&self) -> &E {
         &self.estimator
@@ -364,17 +452,16 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
     /// state's; call [`SampleAllocator::update`] afterwards. The gradient windows
     /// of [`crate::Strategy::Optimal`] combine too, weighted by their counts, which is
     /// right when both states sampled with the same `α` (a
-    /// [`SampleAllocator::fork`]). [`Error::Overflow`] leaves this state unchanged.
+    /// [`SampleAllocator::fork`]). With [`crate::Forgetting`], both are taken
+    /// as gathered over the same stretch of the stream (parallel workers), and
+    /// this state's half-life is kept. [`Error::Overflow`] leaves this state unchanged.
     ///
     /// # Errors
     ///
     /// [`Error::Overflow`] if a combined stream would overflow; this state is
     /// left unchanged.
     pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
-        let mut techniques = self.techniques.clone();
-        for (t, o) in techniques.iter_mut().zip(&other.techniques) {
-            *t = t.merged(o)?;
-        }
+        let techniques = self.techniques.merged(&other.techniques)?;
         let estimator = self.estimator.merged(&other.estimator)?;
         self.techniques = techniques;
         self.estimator = estimator;

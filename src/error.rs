@@ -83,6 +83,8 @@ pub enum Error {
     },
     /// An estimate to combine was NaN, infinite, or had no samples.
     InvalidEstimate,
+    /// A half-life of zero samples ([`crate::HalfLife::new`]).
+    InvalidHalfLife,
 }
 
 impl fmt::Display for Error {
@@ -120,6 +122,7 @@ impl fmt::Display for Error {
                 write!(f, "technique {technique} has no sample in the batch")
             }
             Error::InvalidEstimate => f.write_str("estimate is not finite or has no samples"),
+            Error::InvalidHalfLife => f.write_str("half-life is zero samples"),
         }
     }
 }

@@ -87,8 +87,10 @@ mod estimator;
 mod estimators;
 mod exact;
 mod float;
+mod forgetting;
 #[doc = include_str!("mathematics.md")]
 pub mod mathematics {}
+mod memory;
 mod mixture;
 mod moments;
 mod multichannel;
@@ -111,6 +113,8 @@ pub use error::Error;
 pub use estimator::Estimator;
 pub use estimators::{one_sample_balance, Batch, BatchControls, Estimate, NoControlVariates, RunningEstimate};
 pub use float::Float;
+pub use forgetting::{DecayingAccumulator, Forgetting, HalfLife};
+pub use memory::{Cumulative, Memory};
 pub use mixture::Mixture;
 pub use moments::TechniqueMoments;
 pub use multichannel::multichannel_step;

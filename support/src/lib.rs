@@ -23,3 +23,5 @@ mod par;
 pub mod spec;
 #[cfg(feature = "std")]
 pub mod stats;
+#[cfg(feature = "std")]
+pub mod tracking;

@@ -2,7 +2,7 @@
 //! same inputs must give twice.
 
 use super::float::OracleFloat;
-use misalloc::{Estimate, Estimator, SampleAllocator};
+use misalloc::{Estimate, Estimator, Memory, SampleAllocator};
 use std::fmt::Debug;
 
 /// Bit-for-bit equality of two values whose floats are all reachable by `Debug`.
@@ -35,9 +35,9 @@ pub fn estimate_bits<F: OracleFloat>(e: Option<Estimate<F>>) -> Option<(u64, u64
 /// The whole state unchanged, whatever its estimator: `==`, `Debug` (every
 /// private float), and explicitly the bits of α and of the estimate.
 #[track_caller]
-pub fn assert_same_state<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
-    before: &SampleAllocator<N, F, E>,
-    after: &SampleAllocator<N, F, E>,
+pub fn assert_same_state<const N: usize, F: OracleFloat, E: Estimator<N, F>, M: Memory<N, F>>(
+    before: &SampleAllocator<N, F, E, M>,
+    after: &SampleAllocator<N, F, E, M>,
     what: &str,
 ) {
     assert_same(before, after, what);

@@ -3,7 +3,10 @@
 //! statistic defined exactly when documented, estimates a caller may use.
 
 use super::float::{lit, OracleFloat};
-use misalloc::{Estimate, Estimator, Mixture, RunningMoments, SampleAllocator, TechniqueAccumulator, TechniqueMoments};
+use misalloc::{
+    DecayingAccumulator, Estimate, Estimator, Forgetting, Mixture, RunningMoments, SampleAllocator,
+    TechniqueAccumulator, TechniqueMoments,
+};
 
 /// The simplex tolerance: `|Σ α − 1| ≤ SUM_ULPS · N · ε`, with `Σ α` summed in
 /// index order as a caller would, in the crate's float type.
@@ -174,6 +177,80 @@ pub fn allocator_with<const N: usize, F: OracleFloat, E: Estimator<N, F>>(s: &Sa
             );
         } else {
             assert_eq!(e.standard_error, F::INFINITY);
+        }
+    }
+}
+
+/// Every invariant of a [`SampleAllocator`] that forgets ([`Forgetting`]):
+/// the configuration valid, α on the simplex and at least the floor, every
+/// technique's [`decaying`] accumulator valid for the memory's retention, and
+/// the estimate, if any, one a caller may use.
+pub fn forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
+    s: &SampleAllocator<N, F, E, Forgetting<N, F>>,
+) {
+    let config = s.config();
+    assert!(config.validate().is_ok(), "a live state holds an invalid config");
+    mixture(s.mixture(), config.floor());
+    let retention = s.memory().retention();
+    assert!(retention > F::ZERO && retention <= F::ONE, "retention {retention:e}");
+    let steps = s.samples().iter().sum::<u64>();
+    for (i, n) in s.samples().iter().enumerate() {
+        let t = s.technique(i).expect("technique in range");
+        assert_eq!(t.count(), *n);
+        decaying(t, retention, steps);
+        assert_eq!(s.moments(i), t.moments());
+    }
+    assert!(s.technique(N).is_none());
+    assert!(s.moments(N).is_none());
+    if let Some(e) = s.estimate() {
+        estimate(&e);
+    }
+}
+
+/// A [`DecayingAccumulator`] of retention `λ`: its weights finite and
+/// non-negative, the total weight at most the geometric series `1/(1 − λ)`
+/// (and the count) to rounding, the effective count `W²/W₂` between the
+/// weight (every weight is at most 1, so `W₂ ≤ W`) and the count, and the moments defined (and valid) only where a variance is.
+///
+/// Rounding: each step `W ← λW + 1` adds at most `u (λW + 1)` to the error
+/// of `W`, and the error decays by `λ` per step, so `W ≤ (1 + 2u/(1 − λ)) /
+/// (1 − λ)` bounds it for any number of steps; checked with `4ε` for the
+/// factor. `W` and `W₂` are each within `T ε` relative after `T` steps of
+/// the stream (`steps`: a rounded multiplication per step, an addition per
+/// own sample), so `W²/W₂` is within `(3T + 1) ε`; its bounds are checked
+/// with `4(1 + T) ε`.
+pub fn decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F, steps: u64) {
+    let (w, ess) = (t.weight().to_f64(), t.effective_samples().to_f64());
+    let eps = F::EPSILON.to_f64();
+    assert!(w.is_finite() && w >= 0.0, "weight {w:e}");
+    assert!(
+        w <= t.count() as f64 * (1.0 + 4.0 * eps * (1.0 + steps as f64)),
+        "weight {w:e} above the count {}",
+        t.count()
+    );
+    let lambda = retention.to_f64();
+    if lambda < 1.0 {
+        let series = 1.0 / (1.0 - lambda);
+        assert!(
+            w <= series * (1.0 + 4.0 * eps * series),
+            "weight {w:e} above 1/(1 − λ) = {series:e}"
+        );
+    }
+    // W ≤ W²/W₂ (every weight at most 1, so W₂ ≤ W) ≤ count (Cauchy–Schwarz).
+    let n = t.count() as f64;
+    let margin = 1.0 + 4.0 * eps * (1.0 + steps as f64);
+    assert!(
+        ess.is_finite() && ess * margin >= w && ess <= n * margin,
+        "effective {ess:e}, weight {w:e}, count {n}"
+    );
+    for (name, x) in [("balance mean", t.balance_mean()), ("own mean", t.own_mean())] {
+        assert!(x.is_finite() && x.abs() <= F::MAX_ABS, "{name} {x:e}");
+    }
+    match t.moments() {
+        None => {}
+        Some(m) => {
+            assert!(w > 0.0);
+            moments_valid(&m);
         }
     }
 }

@@ -21,6 +21,7 @@ mod budgets;
 mod control_variates;
 mod exact;
 mod float;
+mod forgetting;
 mod merge;
 mod selection;
 mod sequence;

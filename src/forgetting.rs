@@ -1,0 +1,358 @@
+//! Exponentially weighted moments for integrands that change while they are
+//! sampled: each sample's weight halves every [`HalfLife`] samples of the
+//! whole stream ([mathematics §11](crate::mathematics)).
+
+use crate::error::Error;
+use crate::float::Float;
+use crate::memory::{sealed::Remember, Memory};
+use crate::moments::TechniqueMoments;
+
+/// How many samples (of the whole stream, every technique's) it takes for a
+/// sample's weight in [`Forgetting`] to halve: at least 1.
+///
+/// ```
+/// use misalloc::{Error, HalfLife};
+/// assert_eq!(HalfLife::new(10_000)?.samples(), 10_000);
+/// assert_eq!(HalfLife::new(0), Err(Error::InvalidHalfLife));
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct HalfLife(u64);
+
+impl HalfLife {
+    /// A half-life of `samples` samples.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidHalfLife`] for 0.
+    pub const fn new(samples: u64) -> Result<HalfLife, Error> {
+        if samples == 0 {
+            Err(Error::InvalidHalfLife)
+        } else {
+            Ok(HalfLife(samples))
+        }
+    }
+
+    /// The half-life in samples.
+    #[must_use]
+    pub const fn samples(self) -> u64 {
+        self.0
+    }
+
+    /// The factor `λ = 2^(−1/H)` every weight is multiplied by per sample,
+    /// rounded to `F` from its `f64` value (`libm`, the same bits on every
+    /// target). It is exactly 1 for half-lives of about `2^53` samples and
+    /// more (`2^24` for `f32`): then nothing is forgotten, and [`Forgetting`]
+    /// gives the bits of [`crate::Cumulative`].
+    #[must_use]
+    pub fn retention<F: Float>(self) -> F {
+        // u64 → f64 rounds above 2^53, which moves λ by far less than an ulp.
+        #[allow(clippy::cast_precision_loss)]
+        let samples = self.0 as f64;
+        F::from_f64(libm::exp2(-1.0 / samples))
+    }
+}
+
+/// What [`Forgetting`] keeps of one technique: the exponentially weighted
+/// count, mean and sum of squared deviations of its two streams `f/S` and
+/// `f/p_i` (those of [`crate::TechniqueAccumulator`]), with the sum of the
+/// squared weights for the effective sample count.
+///
+/// A sample's weight starts at 1 and is multiplied by the retention `λ` with
+/// every later sample of the stream, whichever technique drew it. The
+/// variance is the unbiased one for such (reliability) weights,
+/// `S / (W − W₂/W)`, with `W = Σ w`, `W₂ = Σ w²`; the mean square
+/// `S/W + mean²`. With `λ = 1` each is the unweighted formula, bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct DecayingAccumulator<F: Float = f64> {
+    count: F::Count,
+    weight: F,
+    square_weight: F,
+    mean_eq: F,
+    sum_sq_dev_eq: F,
+    mean_own: F,
+    sum_sq_dev_own: F,
+}
+
+impl<F: Float> DecayingAccumulator<F> {
+    /// No sample yet.
+    #[must_use]
+    pub const fn new() -> Self {
+        DecayingAccumulator {
+            count: F::NO_COUNT,
+            weight: F::ZERO,
+            square_weight: F::ZERO,
+            mean_eq: F::ZERO,
+            sum_sq_dev_eq: F::ZERO,
+            mean_own: F::ZERO,
+            sum_sq_dev_own: F::ZERO,
+        }
+    }
+
+    /// The samples of this technique since the start, forgotten or not
+    /// (saturating at the count type's maximum: `u32::MAX` for `f32`).
+    pub fn count(&self) -> u64 {
+        self.count.into()
+    }
+
+    /// The total weight `W = Σ w` of its samples: at most `1/(1 − λ)`, about
+    /// `1.44` half-lives.
+    pub const fn weight(&self) -> F {
+        self.weight
+    }
+
+    /// The effective sample count `W² / W₂` (Kish): the number of equally
+    /// weighted samples whose mean would have the same variance. 0 when empty.
+    pub fn effective_samples(&self) -> F {
+        if self.square_weight > F::ZERO {
+            self.weight * (self.weight / self.square_weight)
+        } else {
+            F::ZERO
+        }
+    }
+
+    /// The weighted mean of `f/S`, `μ_i,eq`'s estimate.
+    pub const fn balance_mean(&self) -> F {
+        self.mean_eq
+    }
+
+    /// The weighted mean of `f/p_i`, `μ_i`'s estimate.
+    pub const fn own_mean(&self) -> F {
+        self.mean_own
+    }
+
+    /// The estimated moments, `None` while the weights allow no variance
+    /// (fewer than two samples remembered).
+    pub fn moments(&self) -> Option<TechniqueMoments<F>> {
+        if self.weight <= F::ZERO {
+            return None;
+        }
+        // W − W₂/W ≥ 0, and 0 exactly when one sample is remembered.
+        let denominator = self.weight - self.square_weight / self.weight;
+        if denominator <= F::ZERO {
+            return None;
+        }
+        Some(TechniqueMoments {
+            mu_eq: self.mean_eq,
+            sigma_eq: (self.sum_sq_dev_eq / denominator).sqrt(),
+            m_eq: (self.sum_sq_dev_eq / self.weight + self.mean_eq * self.mean_eq).sqrt(),
+            mu: self.mean_own,
+            second_moment: self.sum_sq_dev_own / self.weight + self.mean_own * self.mean_own,
+            variance: self.sum_sq_dev_own / denominator,
+        })
+    }
+
+    /// Every weight multiplied by `retention` (and the squared weights by
+    /// `retention_squared`): one sample of another technique went by.
+    fn decayed(&self, retention: F, retention_squared: F) -> Self {
+        DecayingAccumulator {
+            weight: self.weight * retention,
+            square_weight: self.square_weight * retention_squared,
+            sum_sq_dev_eq: self.sum_sq_dev_eq * retention,
+            sum_sq_dev_own: self.sum_sq_dev_own * retention,
+            ..*self
+        }
+    }
+
+    /// Decayed, then with one sample of weight 1 (West's weighted Welford step).
+    fn pushed(&self, retention: F, retention_squared: F, f_over_sum: F, f_over_own: F) -> Result<Self, Error> {
+        let old = self.decayed(retention, retention_squared);
+        let weight = old.weight + F::ONE;
+        let (mean_eq, sum_sq_dev_eq) = weighted_step(old.mean_eq, old.sum_sq_dev_eq, f_over_sum, weight)?;
+        let (mean_own, sum_sq_dev_own) = weighted_step(old.mean_own, old.sum_sq_dev_own, f_over_own, weight)?;
+        Ok(DecayingAccumulator {
+            count: saturating_increment::<F>(self.count),
+            weight,
+            square_weight: old.square_weight + F::ONE,
+            mean_eq,
+            sum_sq_dev_eq,
+            mean_own,
+            sum_sq_dev_own,
+        })
+    }
+
+    /// The combination of two accumulators of the same technique gathered
+    /// over the same stretch of time (a fork and its parent): weights add, and
+    /// means and deviations combine by Chan's formula with the weights as counts.
+    fn merged(&self, other: &Self) -> Result<Self, Error> {
+        let count = F::Count::try_from(self.count().saturating_add(other.count())).unwrap_or(if self.count() > 0 {
+            self.count
+        } else {
+            other.count
+        });
+        if other.weight <= F::ZERO {
+            return Ok(DecayingAccumulator { count, ..*self });
+        }
+        if self.weight <= F::ZERO {
+            return Ok(DecayingAccumulator { count, ..*other });
+        }
+        let weight = self.weight + other.weight;
+        let share = other.weight / weight;
+        let cross = self.weight * share;
+        let combine = |(mean_a, sum_a): (F, F), (mean_b, sum_b): (F, F)| {
+            let delta = mean_b - mean_a;
+            checked(mean_a + delta * share, sum_a + sum_b + delta * delta * cross)
+        };
+        let (mean_eq, sum_sq_dev_eq) =
+            combine((self.mean_eq, self.sum_sq_dev_eq), (other.mean_eq, other.sum_sq_dev_eq))?;
+        let (mean_own, sum_sq_dev_own) = combine(
+            (self.mean_own, self.sum_sq_dev_own),
+            (other.mean_own, other.sum_sq_dev_own),
+        )?;
+        Ok(DecayingAccumulator {
+            count,
+            weight,
+            square_weight: self.square_weight + other.square_weight,
+            mean_eq,
+            sum_sq_dev_eq,
+            mean_own,
+            sum_sq_dev_own,
+        })
+    }
+}
+
+/// `count + 1`, or `count` at the count type's maximum.
+fn saturating_increment<F: Float>(count: F::Count) -> F::Count {
+    let n: u64 = count.into();
+    F::Count::try_from(n.saturating_add(1)).unwrap_or(count)
+}
+
+/// One weighted Welford step: a value `x` of weight 1 joins values of total
+/// weight `weight − 1` with mean `mean` and squared deviations `sum_sq_dev`.
+/// For `weight = n` it is [`crate::RunningMoments`]' step, bit for bit.
+fn weighted_step<F: Float>(mean: F, sum_sq_dev: F, x: F, weight: F) -> Result<(F, F), Error> {
+    let delta = x - mean;
+    let next = mean + delta / weight;
+    // Both factors have the sign of `delta`, so the increment is never negative.
+    checked(next, sum_sq_dev + delta * (x - next))
+}
+
+/// `(mean, sum_sq_dev)` if both are finite and within the bounds a
+/// [`crate::RunningMoments`] keeps, else [`Error::Overflow`].
+fn checked<F: Float>(mean: F, sum_sq_dev: F) -> Result<(F, F), Error> {
+    if mean.is_finite()
+        && sum_sq_dev.is_finite()
+        && mean.abs() <= F::MAX_ABS
+        && sum_sq_dev <= F::MAX / (F::ONE + F::ONE)
+    {
+        Ok((mean, sum_sq_dev.max(F::ZERO)))
+    } else {
+        Err(Error::Overflow)
+    }
+}
+
+/// A memory that forgets: each technique's moments are exponentially weighted,
+/// every sample's weight halving with each [`HalfLife`] of samples of the
+/// whole stream, so `α` follows an integrand that changes. Fixed-size: one
+/// [`DecayingAccumulator`] per technique and the retention factor.
+///
+/// A sample, whichever technique drew it, multiplies every technique's
+/// weights by `λ = 2^(−1/H)` ([`HalfLife::retention`]) before its own is
+/// added, so a technique that draws rarely forgets at the pace of the stream,
+/// not of its own samples. A [`crate::SampleAllocator::record`] costs `O(N)`
+/// more multiplications than with [`crate::Cumulative`].
+///
+/// What forgetting changes: the moments the rules read, and with them `α`,
+/// and the horizon of [`crate::Strategy::Optimal`]'s step schedule (the
+/// effective weight remembered instead of every sample since the start).
+/// What it does not change: the estimate ([`crate::SampleAllocator::estimate`]
+/// keeps every recorded sample; for the estimate of the current frame, with
+/// its standard error, [`crate::SampleAllocator::take_estimate`]).
+///
+/// ```
+/// use misalloc::{Config, Forgetting, HalfLife, Memory, Rule, SampleAllocator};
+/// let mut mis = SampleAllocator::with_memory(Config::<2>::new(Rule::MEq), Forgetting::new(HalfLife::new(1)?))?;
+/// mis.record(0, 1.0, &[1.0, 1.0])?;
+/// mis.record(1, 1.0, &[1.0, 1.0])?;
+/// // With a half-life of one sample, technique 0's sample now weighs 1/2.
+/// assert_eq!(mis.memory().technique(0).map(|t| t.weight()), Some(0.5));
+/// # Ok::<(), misalloc::Error>(())
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Forgetting<const N: usize, F: Float = f64> {
+    techniques: [DecayingAccumulator<F>; N],
+    half_life: HalfLife,
+    retention: F,
+}
+
+impl<const N: usize, F: Float> Forgetting<N, F> {
+    /// No sample yet, forgetting with `half_life`.
+    #[must_use]
+    pub fn new(half_life: HalfLife) -> Self {
+        Forgetting {
+            techniques: [DecayingAccumulator::new(); N],
+            half_life,
+            retention: half_life.retention(),
+        }
+    }
+
+    /// The half-life.
+    #[must_use]
+    pub const fn half_life(&self) -> HalfLife {
+        self.half_life
+    }
+
+    /// The retention factor `λ` ([`HalfLife::retention`]).
+    #[must_use]
+    pub const fn retention(&self) -> F {
+        self.retention
+    }
+}
+
+impl<const N: usize, F: Float> Memory<N, F> for Forgetting<N, F> {
+    type Technique = DecayingAccumulator<F>;
+    fn technique(&self, technique: usize) -> Option<&DecayingAccumulator<F>> {
+        self.techniques.get(technique)
+    }
+}
+
+impl<const N: usize, F: Float> Remember<N, F> for Forgetting<N, F> {
+    /// Every technique's accumulator changes.
+    type Staged = [DecayingAccumulator<F>; N];
+
+    fn forked(&self) -> Self {
+        Self::new(self.half_life)
+    }
+
+    fn staged(&self, technique: usize, f_over_sum: F, f_over_own: F) -> Result<Self::Staged, Error> {
+        let (retention, retention_squared) = (self.retention, self.retention * self.retention);
+        let mut next = self.techniques;
+        let slot = next
+            .get_mut(technique)
+            .ok_or(Error::TechniqueOutOfRange { technique, count: N })?;
+        *slot = slot.pushed(retention, retention_squared, f_over_sum, f_over_own)?;
+        for (k, t) in next.iter_mut().enumerate() {
+            if k != technique {
+                *t = t.decayed(retention, retention_squared);
+            }
+        }
+        Ok(next)
+    }
+
+    fn commit(&mut self, staged: Self::Staged) {
+        self.techniques = staged;
+    }
+
+    fn moments(&self, technique: usize) -> Option<TechniqueMoments<F>> {
+        self.techniques.get(technique)?.moments()
+    }
+
+    fn count(&self, technique: usize) -> u64 {
+        self.techniques.get(technique).map_or(0, DecayingAccumulator::count)
+    }
+
+    fn remembered(&self) -> u64 {
+        let weight = self.techniques.iter().fold(F::ZERO, |s, t| s + t.weight);
+        // Non-negative and finite; `to_u32` saturates, and the weight is at
+        // most N/(1 − λ) samples.
+        u64::from(weight.floor().to_u32())
+    }
+
+    fn merged(&self, other: &Self) -> Result<Self, Error> {
+        let mut techniques = self.techniques;
+        for (t, o) in techniques.iter_mut().zip(&other.techniques) {
+            *t = t.merged(o)?;
+        }
+        Ok(Forgetting { techniques, ..*self })
+    }
+}
