@@ -5,7 +5,7 @@
 //! ```text
 //! cargo run --release -p misalloc-support --example tracking [RUNS]
 //! ```
-use misalloc::Rule;
+use misalloc::{Rule, Strategy};
 use misalloc_support::tracking::{self, Remembering, HALF_LIFE, SWITCH_AT};
 
 fn main() {
@@ -18,7 +18,11 @@ fn main() {
     }
     let runs: u64 = std::env::args().nth(1).map_or(100, |a| a.parse().expect("RUNS"));
     let checkpoints: Vec<u64> = (0..=10).map(|k| SWITCH_AT + k * HALF_LIFE / 2).collect();
-    for rule in [Rule::MEq, Rule::InverseVariance] {
+    for rule in [
+        Strategy::Rule(Rule::MEq),
+        Strategy::Rule(Rule::InverseVariance),
+        Strategy::Optimal,
+    ] {
         let exact = tracking::exact_alpha(rule, true);
         println!(
             "{rule:?}: exact α after the switch {exact:.4?}, before {:.4?}",

@@ -13,6 +13,7 @@ use super::par::*;
 use super::spec::{self, Example};
 use misalloc::{
     allocate, unit_interval, Config, Float, Forgetting, HalfLife, Memory, Rule, RunningMoments, SampleAllocator,
+    Strategy,
 };
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
@@ -34,18 +35,22 @@ fn floor() -> f64 {
     Config::<3>::new(Rule::MEq).floor()
 }
 
-/// The exact `α` of `rule` before the switch (`switched = false`) or after
-/// it, with the default floor and unit costs.
-pub fn exact_alpha(rule: Rule, switched: bool) -> [f64; 3] {
-    let moments = EXAMPLE.technique_moments();
-    let moments = if switched {
-        PERMUTATION.map(|k| moments[k])
-    } else {
-        moments
+/// The exact `α` of `strategy` before the switch (`switched = false`) or
+/// after it, with unit costs: a rule's with the default floor; for
+/// [`Strategy::Optimal`] the minimiser of the one-sample variance
+/// ([`spec::optimal_iterate`], whose α is above the default floor here).
+pub fn exact_alpha(strategy: impl Into<Strategy>, switched: bool) -> [f64; 3] {
+    let alpha = match strategy.into() {
+        Strategy::Rule(rule) => *allocate(rule, &EXAMPLE.technique_moments(), &[1.0; 3], floor())
+            .expect("exact moments are valid")
+            .as_array(),
+        _ => *spec::optimal_iterate(EXAMPLE, &[1.0; 3], 400).0.as_array(),
     };
-    *allocate(rule, &moments, &[1.0; 3], floor())
-        .expect("exact moments are valid")
-        .as_array()
+    if switched {
+        PERMUTATION.map(|k| alpha[k])
+    } else {
+        alpha
+    }
 }
 
 /// Technique `technique` at sample `t` draws `x` from `u`; returns `f(x)`
@@ -98,7 +103,7 @@ pub enum Remembering {
 /// The mean `α` over `runs` seeded runs (seeds `first_seed..`) at each
 /// checkpoint, and its standard error per technique.
 pub fn mean_alpha_path(
-    rule: Rule,
+    rule: impl Into<Strategy>,
     remembering: Remembering,
     first_seed: u64,
     runs: u64,

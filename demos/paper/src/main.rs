@@ -20,7 +20,11 @@
 //!   exact expected figure along the realised α paths and the realised one, against the
 //!   proven bounds and the targets; for the multi-sample loop the realised figure
 //!   (`--target-runs`, default 300; 1000 in `support/examples/optimal.rs`);
-//! * where the paper's printed tables disagree with the exact values (SPEC §8).
+//! * where the paper's printed tables disagree with the exact values (SPEC §8);
+//! * beyond the paper, an integrand that changes: the mean α with and without
+//!   `misalloc::Forgetting` after the techniques trade places, as a chart
+//!   (`tracking.svg`, `tracking.png`) and a table, and an `f32` state with
+//!   forgetting against an `f64` one over 10⁸ samples (4·10⁶ with `--quick`).
 //!
 //! The computation is `misalloc_support::experiment` (shared with the test
 //! suite). A crate of its own so that plotters, indicatif and rayon stay out of
@@ -28,6 +32,7 @@
 
 mod plot;
 mod report;
+mod tracking;
 
 use misalloc_support::{adaptive_runs, experiment, spec};
 
@@ -44,6 +49,7 @@ usage: cargo run --release -p paper -- [options]
   --quick       N up to 1000 and 100 runs, 20 runs per estimator target cell:
                 a few seconds (for CI)
   --check       exit 1 unless every exact α and V1 agrees with SPEC §6
+                and every tracking target (Forgetting) is met
   --runs R      runs per case and sampling loop (default 1000, quick 100)
   --target-runs R
                 runs per cell of the estimator target tables, N = 10^4
@@ -139,7 +145,7 @@ fn main() -> ExitCode {
     match run(&options) {
         Ok(spec_ok) if spec_ok || !options.check => ExitCode::SUCCESS,
         Ok(_) => {
-            eprintln!("--check: some exact value disagrees with SPEC §6 (marked ≠SPEC above)");
+            eprintln!("--check: some exact value disagrees with SPEC §6 (marked ≠SPEC above) or a tracking target was not met");
             ExitCode::FAILURE
         }
         Err(e) => {
@@ -149,12 +155,15 @@ fn main() -> ExitCode {
     }
 }
 
-/// Runs everything; `Ok(true)` when every exact value agrees with SPEC.
+/// Runs everything; `Ok(true)` when every exact value agrees with SPEC and
+/// every tracking target is met.
 fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
     let plan = &options.plan;
     let start = Instant::now();
     let cells = experiment::target_cells().len() as u64;
-    let total = (Example::ALL.len() * CASES.len() * 2 * plan.runs) as u64 + cells * plan.target_runs;
+    let tracking_runs: u64 = if options.quick { 20 } else { 100 };
+    let precision_samples: u64 = if options.quick { 4_000_000 } else { 100_000_000 };
+    let total = (Example::ALL.len() * CASES.len() * 2 * plan.runs) as u64 + cells * plan.target_runs + 7;
     let bar = ProgressBar::new(total);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} runs, {msg}, eta {eta}")?
@@ -170,10 +179,14 @@ fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
     }
     bar.set_message("estimator targets".to_string());
     let targets = experiment::measure_estimator_targets(plan, &|| bar.inc(plan.target_runs));
+    bar.set_message("tracking (Forgetting)".to_string());
+    let tracked = tracking::measure(tracking_runs, precision_samples, &|| bar.inc(1));
     bar.finish_and_clear();
     let sampling = start.elapsed();
 
-    let text = report::render(plan, options.quick, &summaries, &targets);
+    let mut text = report::render(plan, options.quick, &summaries, &targets);
+    let (section, tracking_met) = tracking::render(&tracked);
+    text.body.push_str(&section);
     print!("{}", text.body);
 
     std::fs::create_dir_all(&options.out)?;
@@ -190,6 +203,7 @@ fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
         let cases: Vec<&CaseSummary> = summaries.iter().filter(|s| s.example == example).collect();
         charts.extend(plot::chart(&options.out, example, plan, &cases)?);
     }
+    charts.extend(tracking::chart(&options.out, &tracked)?);
     println!(
         "\nWrote report.md, alpha.csv, variance.csv, convergence.csv, targets.csv and {} charts ({}) to {}",
         charts.len(),
@@ -206,5 +220,8 @@ fn run(options: &Options) -> Result<bool, Box<dyn std::error::Error>> {
         sampling.as_secs_f64(),
         rayon::current_num_threads()
     );
-    Ok(text.spec_ok)
+    if !tracking_met {
+        eprintln!("a tracking target was not met (NOT MET above)");
+    }
+    Ok(text.spec_ok && tracking_met)
 }

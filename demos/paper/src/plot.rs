@@ -17,7 +17,7 @@ use std::sync::Once;
 
 const WIDTH: u32 = 2300;
 const HEIGHT: u32 = 1100;
-const FONT: &str = "sans-serif";
+pub const FONT: &str = "sans-serif";
 
 /// Twelve colours, one per case: Tableau 10, then black and magenta for
 /// `misalloc::Strategy::Optimal` (drawn thicker too).
@@ -45,7 +45,8 @@ fn width(case: usize) -> u32 {
     }
 }
 
-fn register_font() -> Result<(), Box<dyn Error>> {
+/// Registers the bundled font under [`FONT`], once.
+pub fn register_font() -> Result<(), Box<dyn Error>> {
     static ONCE: Once = Once::new();
     let mut result = Ok(());
     ONCE.call_once(|| {

@@ -385,6 +385,15 @@ fn warmup_out_of_range_is_invalid_warmup() {
 }
 
 #[test]
+fn zero_half_life_is_invalid_half_life() {
+    // A half-life is a type too: zero never reaches a memory.
+    assert_eq!(misalloc::HalfLife::new(0), Err(Error::InvalidHalfLife));
+    assert_eq!(misalloc::HalfLife::new(1).map(misalloc::HalfLife::samples), Ok(1));
+    assert_eq!(misalloc::HalfLife::new(1).unwrap().retention::<f64>(), 0.5);
+    assert_eq!(misalloc::HalfLife::new(u64::MAX).unwrap().retention::<f32>(), 1.0);
+}
+
+#[test]
 fn invalid_cost_budgets_are_invalid_budget() {
     let mis = warmed();
     let mix = *mis.mixture();

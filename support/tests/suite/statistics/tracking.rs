@@ -6,7 +6,7 @@
 //! the runs: "within" means every technique's `|mean − exact| + 3 SE ≤ 0.02`,
 //! "not within" that some technique's `|mean − exact| − 3 SE > 0.02`.
 
-use misalloc::Rule;
+use misalloc::{Rule, Strategy};
 use misalloc_support::tracking::{self, Remembering, HALF_LIFE, SWITCH_AT};
 
 const RUNS: u64 = 100;
@@ -23,14 +23,20 @@ fn bands(mean: &[f64; 3], se: &[f64; 3], exact: &[f64; 3]) -> (f64, f64) {
     )
 }
 
-fn check(rule: Rule) {
+/// `settled_before`: whether the strategy has learned the old α by the
+/// switch (the rules have; `Strategy::Optimal`, from equal α, has not yet
+/// at 10⁵ samples, so only the after-switch checks apply to it).
+fn check(rule: impl Into<Strategy> + Copy + std::fmt::Debug, settled_before: bool) {
     let checkpoints = [SWITCH_AT, SWITCH_AT + 5 * HALF_LIFE];
     let before = tracking::exact_alpha(rule, false);
     let after = tracking::exact_alpha(rule, true);
     let forgetting = tracking::mean_alpha_path(rule, Remembering::HalfLife(HALF_LIFE), FIRST_SEED, RUNS, &checkpoints);
     let everything = tracking::mean_alpha_path(rule, Remembering::Everything, FIRST_SEED, RUNS, &checkpoints);
     // Before the switch both have learned the old α.
-    for (name, path) in [("forgetting", &forgetting), ("everything", &everything)] {
+    for (name, path) in [("forgetting", &forgetting), ("everything", &everything)]
+        .into_iter()
+        .filter(|_| settled_before)
+    {
         let (upper, _) = bands(&path[0].0, &path[0].1, &before);
         assert!(
             upper <= TOLERANCE,
@@ -54,12 +60,17 @@ fn check(rule: Rule) {
 
 #[test]
 fn forgetting_tracks_a_switch_under_meq() {
-    check(Rule::MEq);
+    check(Rule::MEq, true);
 }
 
 #[test]
 fn forgetting_tracks_a_switch_under_inverse_variance() {
-    check(Rule::InverseVariance);
+    check(Rule::InverseVariance, true);
+}
+
+#[test]
+fn forgetting_tracks_a_switch_under_optimal() {
+    check(Strategy::Optimal, false);
 }
 
 /// An `f32` and an `f64` state with forgetting on the same stream stay
