@@ -2,14 +2,18 @@
 //! one crate so that there is one copy of each, not a file included by path:
 //! SPEC §6's examples ([`spec`]), the statistics ([`stats`]), the adaptive-run
 //! harness ([`adaptive_runs`]), the paper's experiment ([`experiment`]), the
-//! invariant oracle of the property tests and fuzz targets ([`oracle`]), and the
-//! firmware's scenario ([`scenario`]).
+//! invariant oracle of the property tests and fuzz targets ([`oracle`]), the
+//! firmware's scenario ([`scenario`]), and the interrupt-driven firmware's
+//! sampling loop ([`realtime`]).
 //!
 //! Not published: the library's own package must build and test without it.
 #![cfg_attr(not(feature = "std"), no_std)]
 
 /// `no_std`: the firmware builds it with `default-features = false`.
 pub mod scenario;
+
+/// `no_std`: the interrupt-driven firmware's sampler and main-loop steps.
+pub mod realtime;
 
 #[cfg(feature = "std")]
 pub mod adaptive_runs;

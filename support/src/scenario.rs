@@ -195,7 +195,8 @@ pub const CONTROLLED: [Strategy; 2] = [Strategy::Rule(Rule::MEq), Strategy::Opti
 /// Added to [`SEED`] for the control-variate runs.
 pub const CONTROLLED_SEED_OFFSET: u64 = 0xC0;
 
-struct Hex<F>(F);
+/// A float's raw bits in hex ([`Real::bits`], [`Real::HEX_WIDTH`] digits).
+pub(crate) struct Hex<F>(pub(crate) F);
 
 impl<F: Real> fmt::Display for Hex<F> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -203,7 +204,7 @@ impl<F: Real> fmt::Display for Hex<F> {
     }
 }
 
-fn write_alpha<W: Write, F: Real>(out: &mut W, alpha: &[F; 3]) -> fmt::Result {
+pub(crate) fn write_alpha<W: Write, F: Real>(out: &mut W, alpha: &[F; 3]) -> fmt::Result {
     out.write_str(" alpha=")?;
     for (i, a) in alpha.iter().enumerate() {
         if i > 0 {
@@ -239,7 +240,10 @@ fn one_sample<F: Real, E: Estimator<3, F>>(
 }
 
 /// ` estimate=… se=…` (hex bits), or ` estimate=none`.
-fn write_estimate<W: Write, F: Real, E: Estimator<3, F>>(out: &mut W, mis: &SampleAllocator<3, F, E>) -> fmt::Result {
+pub(crate) fn write_estimate<W: Write, F: Real, E: Estimator<3, F>>(
+    out: &mut W,
+    mis: &SampleAllocator<3, F, E>,
+) -> fmt::Result {
     match mis.estimate() {
         Some(e) => write!(out, " estimate={} se={}", Hex(e.value), Hex(e.standard_error)),
         None => out.write_str(" estimate=none"),
