@@ -19,4 +19,5 @@ mod fuzz_regressions;
 mod optimal;
 mod paper;
 mod properties;
+mod realtime_replay;
 mod statistics;
