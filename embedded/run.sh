@@ -158,6 +158,27 @@ echo "# ControlVariates (cost_cv):" | tee -a "$report/cost.txt"
 qemu -icount shift=0 -kernel "$out/cost_cv" | tee "$report/cost-cv.txt" | tee -a "$report/cost.txt" || fail "cost_cv firmware exited non-zero"
 grep -q '^# calibration: 40.000 ' "$report/cost-cv.txt" || fail "unexpected SysTick calibration (cost_cv)"
 
+step "interrupt-driven firmware (realtime): SysTick draws, the main loop records; the host replays the stream, bit for bit"
+# Its own binary (its #[exception] SysTick would collide with cost's use of
+# SysTick as a clock). -icount shift=0: the handler's instructions are counted
+# on TIMER0 (40 instructions per tick, calibrated), and the run is repeatable.
+cargo build --release -p realtime
+qemu -icount shift=0 -kernel "$out/realtime" >"$report/realtime.txt" || fail "realtime firmware exited non-zero (see $report/realtime.txt)"
+grep -q '^# done$' "$report/realtime.txt" || fail "realtime firmware did not finish"
+[ "$(grep -c '^# calibration: 40.000 ' "$report/realtime.txt")" = 2 ] || fail "unexpected SysTick or TIMER0 calibration (realtime)"
+grep '^# f' "$report/realtime.txt"
+if "$nm_tool" -C "$out/realtime" | grep -Eq '__rust_alloc|__rg_alloc|__rdl_alloc|__rust_no_alloc_shim'; then
+    fail "an allocator symbol is in the realtime firmware"
+fi
+if grep -rqE 'extern crate alloc|global_allocator' "$here/realtime/src" "$root/support/src/realtime.rs"; then
+    fail "alloc or a global allocator is used (realtime)"
+fi
+if cargo tree -q -p misalloc -e normal,build | grep -q heapless; then
+    fail "heapless is a dependency of misalloc"
+fi
+echo "no allocator; heapless is the firmware's dependency, not misalloc's"
+(cd "$root" && MISALLOC_REALTIME_OUTPUT="$report/realtime.txt" cargo test --test suite realtime_replay:: -- --nocapture)
+
 step "budgets"
 status=0
 check() { # name value budget

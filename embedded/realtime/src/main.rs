@@ -23,13 +23,15 @@
 //! A full queue is not a lost sample: the handler sees that there is no room
 //! before drawing, counts the tick (`full`) and draws at a later one. A push
 //! that fails even so is counted too (`dropped`; the single producer makes it
-//! impossible). Both are printed, with the ticks the handler waited for `α`.
+//! impossible for the samples it checked room for). Both are printed, with
+//! the ticks the handler waited for `α`.
 //!
-//! The handler's work is measured in place: it reads the SysTick counter on
-//! entry and after the push, and the difference, in ticks of the 25 MHz
-//! system clock, is summed over the samples. Under QEMU `-icount shift=0` a
-//! tick is 40 instructions; the ratio is calibrated at start-up as in
-//! `firmware`'s `cost`.
+//! The handler's work is measured in place, on a second timer: it reads
+//! TIMER0 (a free-running 32-bit counter on the 25 MHz system clock) on entry
+//! and after the push, and sums the differences over the samples drawn, with
+//! the largest by technique. Under QEMU `-icount shift=0` a tick is 40
+//! instructions; the ratio is calibrated at start-up, for TIMER0 and SysTick,
+//! as in `firmware`'s `cost`.
 //!
 //! Prints one result line per run (`RUNS`), which the host test
 //! (`realtime_replay`) compares bit for bit with its replay, and `#` lines with
@@ -77,8 +79,8 @@ struct Counters {
     dropped: u32,
     /// SysTick ticks spent in the handler over the drawn samples.
     handler_ticks: u64,
-    /// The most ticks one drawn sample took.
-    max_ticks: u32,
+    /// The most ticks one drawn sample took, by technique.
+    max_ticks: [u32; 3],
 }
 
 /// The handler's state for one run.
@@ -90,8 +92,8 @@ struct Irq<F: Real + 'static> {
 }
 
 impl<F: Real> Irq<F> {
-    /// One interrupt; whether a sample was drawn.
-    fn tick(&mut self, cs: &CriticalSection) -> bool {
+    /// One interrupt; the technique of the sample drawn, if one was.
+    fn tick(&mut self, cs: &CriticalSection) -> Option<u8> {
         self.counters.ticks += 1;
         match self.sampler.tick(self.alpha.borrow(cs).get(), self.producer.ready()) {
             Tick::Drawn(sample) => {
@@ -100,15 +102,15 @@ impl<F: Real> Irq<F> {
                 } else {
                     self.counters.dropped += 1;
                 }
-                true
+                Some(sample.technique)
             }
             Tick::Full => {
                 self.counters.full += 1;
-                false
+                None
             }
             Tick::Waiting => {
                 self.counters.waiting += 1;
-                false
+                None
             }
         }
     }
@@ -171,12 +173,14 @@ fn SysTick() {
                 Active::F32(irq) => irq.tick(cs),
                 Active::F64(irq) => irq.tick(cs),
             };
-            if drew {
+            if let Some(technique) = drew {
                 // Counts down.
                 let spent = entry.wrapping_sub(Timer0::now());
                 let c = active.counters();
                 c.handler_ticks += u64::from(spent);
-                c.max_ticks = c.max_ticks.max(spent);
+                if let Some(max) = c.max_ticks.get_mut(usize::from(technique)) {
+                    *max = (*max).max(spent);
+                }
             }
         }
     });
@@ -269,7 +273,7 @@ fn run<F: Real, W: Write>(
         out,
         "# {} {}: period {} ticks = {:.0} instructions between interrupts; queue capacity {}; \
          samples {}; ticks {} drawn {} waiting {} full {} dropped {} left {}; deepest queue {}; \
-         handler {:.0} instructions per sample (mean), {:.0} (max)",
+         handler {:.0} instructions per sample (mean), {:.0} (max); max by technique {:.0} {:.0} {:.0}",
         F::NAME,
         run.name,
         run.period,
@@ -284,7 +288,10 @@ fn run<F: Real, W: Write>(
         consumer.len(),
         deepest,
         per_sample,
-        f64::from(counters.max_ticks) * calibration.timer0,
+        f64::from(counters.max_ticks.into_iter().max().unwrap_or(0)) * calibration.timer0,
+        f64::from(counters.max_ticks[0]) * calibration.timer0,
+        f64::from(counters.max_ticks[1]) * calibration.timer0,
+        f64::from(counters.max_ticks[2]) * calibration.timer0,
     )
 }
 
