@@ -27,8 +27,8 @@
 //! recorded; the protocol makes it 0).
 //!
 //! The sample stream therefore does not depend on when interrupts happen: the
-//! `k`-th sample is drawn from the generator's `k`-th numbers with the `α` of
-//! epoch `k / EPOCH`, whatever the interrupt rate, the queue's depth or the
+//! `k`-th sample is drawn from the generator's `k`-th pair of numbers with the
+//! `α` of epoch `k / EPOCH`, whatever the interrupt rate, the queue's depth or the
 //! main loop's speed. A full queue makes the handler skip its tick
 //! ([`Tick::Full`], before drawing: no number is consumed, no sample is lost);
 //! the sample is drawn at a later tick. That is what lets the host [`replay`]
