@@ -2,7 +2,8 @@
 # misalloc on a Cortex-M4F (QEMU mps2-an386): builds and runs the firmware,
 # compares its output with the host's bit for bit, proves the API panic-free
 # and heap-free by linking, measures and checks the footprint budgets, and
-# counts instructions per operation. Exits non-zero on any failure.
+# counts instructions per operation, typical and worst case (checked against
+# the bounds of worst-bounds.txt). Exits non-zero on any failure.
 #
 #   bash embedded/run.sh            (from anywhere; installs what it needs)
 #
@@ -157,6 +158,28 @@ grep -q '^# calibration: 40.000 ' "$report/cost.txt" || fail "unexpected SysTick
 echo "# ControlVariates (cost_cv):" | tee -a "$report/cost.txt"
 qemu -icount shift=0 -kernel "$out/cost_cv" | tee "$report/cost-cv.txt" | tee -a "$report/cost.txt" || fail "cost_cv firmware exited non-zero"
 grep -q '^# calibration: 40.000 ' "$report/cost-cv.txt" || fail "unexpected SysTick calibration (cost_cv)"
+
+step "worst-case instructions per operation (QEMU -icount shift=0; bounds: worst-bounds.txt)"
+worst_start=$SECONDS
+# worst: every operation of the default estimator; worst_cv: the control-variate
+# estimate (a binary of its own, as cost_cv is).
+: >"$report/worst-raw.txt"
+for bin in worst worst_cv; do
+    qemu -icount shift=0 -kernel "$out/$bin" >"$report/$bin.log" || fail "$bin firmware exited non-zero (see $report/$bin.log)"
+    grep -q '^# calibration: 40.000 ' "$report/$bin.log" || fail "unexpected SysTick calibration ($bin)"
+    grep -q '^# done$' "$report/$bin.log" || fail "$bin firmware did not finish"
+    cat "$report/$bin.log" >>"$report/worst-raw.txt"
+done
+# Every maximum against its bound (a + b·N + c·N² + d·N³, worst-bounds.txt);
+# worst.txt is the measurement with each bound appended.
+bash "$here/worst-bounds.sh" check "$report/worst-raw.txt" "$here/worst-bounds.txt" >"$report/worst.txt" \
+    || fail "a worst-case instruction count exceeds its bound (see $report/worst.txt; new bounds: EMBEDDED.md)"
+echo "$(grep -c ' ok$' "$report/worst.txt") maxima (operation, float type, N) within their bounds ($((SECONDS - worst_start)) s)"
+# EMBEDDED.md shows the same bounds: each row of the bounds table is in it.
+while IFS= read -r row; do
+    grep -Fxq -- "$row" "$root/EMBEDDED.md" || fail "EMBEDDED.md lacks the bound row: $row"
+done < <(bash "$here/worst-bounds.sh" formulas "$here/worst-bounds.txt")
+echo "EMBEDDED.md's bound table is worst-bounds.txt's"
 
 step "budgets"
 status=0

@@ -6,21 +6,10 @@
 //! refusals), each measured exactly, and the maximum printed with the input
 //! that gave it. `run.sh` checks every maximum against `embedded/worst-bounds.txt`.
 //!
-//! Method: QEMU with `-icount shift=0` (one instruction per nanosecond, the
-//! SysTick once per 40 instructions, calibrated as in `cost`). Each input is
-//! timed as `reps` calls of one out-of-line function that copies the state
-//! and runs the operation on the copy, less `reps` calls of one that only
-//! makes the copy, both through the same timing loop (a function pointer, so
-//! that the loop is the same code for both). The state and input are the same
-//! at every call, so every call executes the same instructions: the
-//! difference over `reps` calls is exact to within two ticks, `80 / reps`
-//! instructions per call (256 repetitions: under a third of an instruction,
-//! so the rounded figure is exact; fewer for the costly operations, whose
-//! precision is printed). The figure includes the call of the operation
-//! (its prologue and epilogue) but not the copy.
-//!
-//! Output, one line per operation, float type and N:
-//! `<f32|f64> N=<n> <operation> <instructions> state=<state> input=<input>`.
+//! The method and the output format: `worst_harness.rs`. The control-variate
+//! estimate is measured by `worst_cv`, a binary of its own for the reason
+//! `cost_cv` is one: linked in, its code changes what the optimiser inlines
+//! into the default operations (by up to 4 % here).
 #![no_std]
 #![no_main]
 
@@ -28,165 +17,21 @@ use core::convert::Infallible;
 use core::fmt::Write;
 use core::hint::black_box;
 
-use cortex_m::peripheral::syst::SystClkSource;
-use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hio};
-use misalloc::{Batch, Config, ControlVariates, Rule, SampleAllocator, Strategy, Warmup};
-use misalloc_support::scenario::{Real, COSTS};
+use misalloc::{Batch, Config, Rule, SampleAllocator, Strategy};
+use misalloc_support::scenario::Real;
 use rand_core::{Rng, SeedableRng, TryRng};
 use rand_xorshift::XorShiftRng;
 
-/// Repetitions of one input: exact per-call counts below this cost.
-const REPS: u32 = 256;
-/// Repetitions of an input that costs more than [`COSTLY`] instructions.
-const COSTLY_REPS: u32 = 32;
-const COSTLY: u32 = 40_000;
+#[path = "../worst_harness.rs"]
+mod harness;
 
-struct Clock {
-    /// Owned, so that nothing else reconfigures it.
-    _syst: SYST,
-    instructions_per_tick: f64,
-}
-
-impl Clock {
-    fn now(&self) -> u32 {
-        SYST::get_current()
-    }
-
-    /// Ticks since `start` (the counter counts down; one wrap at most).
-    fn since(&self, start: u32) -> u32 {
-        start.wrapping_sub(self.now()) & 0x00FF_FFFF
-    }
-
-    fn new(mut syst: SYST) -> Self {
-        syst.set_clock_source(SystClkSource::Core);
-        syst.set_reload(0x00FF_FFFF);
-        syst.clear_current();
-        syst.enable_counter();
-        let mut clock = Clock {
-            _syst: syst,
-            instructions_per_tick: 1.0,
-        };
-        // `subs; bne` per iteration: exactly 2 instructions each.
-        let iterations: u32 = 1_000_000;
-        let start = clock.now();
-        unsafe {
-            core::arch::asm!("1:", "subs {0}, #1", "bne 1b", inout(reg) iterations => _, options(nomem, nostack));
-        }
-        let ticks = clock.since(start);
-        clock.instructions_per_tick = 2.0 * f64::from(iterations) / f64::from(ticks.max(1));
-        clock
-    }
-}
-
-/// Ticks of `reps` calls of `f(state, input)`. Out of line and through a
-/// function pointer: the same loop code for the operation and for its baseline.
-#[inline(never)]
-fn ticks<S, I>(clock: &Clock, reps: u32, f: fn(&S, &I), state: &S, input: &I) -> u32 {
-    let f = black_box(f);
-    let start = clock.now();
-    for _ in 0..reps {
-        f(black_box(state), black_box(input));
-    }
-    clock.since(start)
-}
-
-/// Instructions of one call of `op`, less one of `base`, over `reps` calls each.
-fn per_call<S, I>(clock: &Clock, reps: u32, op: fn(&S, &I), base: fn(&S, &I), state: &S, input: &I) -> u32 {
-    let full = ticks(clock, reps, op, state, input);
-    let bare = ticks(clock, reps, base, state, input);
-    let instructions = (f64::from(full) - f64::from(bare)) * clock.instructions_per_tick / f64::from(reps);
-    // Rounded to the nearest instruction; never negative.
-    (instructions + 0.5).max(0.0) as u32
-}
-
-/// A state's or input's name, and a number for one of a family (0: none).
-#[derive(Clone, Copy)]
-struct Name(&'static str, u32);
-
-impl core::fmt::Display for Name {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self.1 {
-            0 => f.write_str(self.0),
-            k => write!(f, "{}-{k}", self.0),
-        }
-    }
-}
-
-/// The maximum over the inputs of one operation, and which input gave it.
-struct Worst {
-    instructions: u32,
-    state: Name,
-    input: Name,
-    /// Whether any input has been measured.
-    seen: bool,
-}
-
-impl Worst {
-    const fn new() -> Self {
-        Worst {
-            instructions: 0,
-            state: Name("-", 0),
-            input: Name("-", 0),
-            seen: false,
-        }
-    }
-
-    /// Measures one input and keeps the maximum. A pilot of 4 calls (to
-    /// within 20 instructions) picks the repetitions and skips the exact
-    /// measurement of an input that cannot be the maximum.
-    fn see<S, I>(
-        &mut self,
-        clock: &Clock,
-        op: fn(&S, &I),
-        base: fn(&S, &I),
-        (state_name, state): (Name, &S),
-        (input_name, input): (Name, &I),
-    ) {
-        let pilot = per_call(clock, 4, op, base, state, input);
-        if self.seen && pilot.saturating_add(PILOT_MARGIN) < self.instructions {
-            return;
-        }
-        let reps = if pilot > COSTLY { COSTLY_REPS } else { REPS };
-        let instructions = per_call(clock, reps, op, base, state, input);
-        if !self.seen || instructions > self.instructions {
-            *self = Worst {
-                instructions,
-                state: state_name,
-                input: input_name,
-                seen: true,
-            };
-        }
-    }
-
-    fn print<W: Write>(&self, out: &mut W, float: &str, n: usize, operation: &str) -> core::fmt::Result {
-        writeln!(
-            out,
-            "{float} N={n} {operation} {} state={} input={}",
-            self.instructions, self.state, self.input
-        )
-    }
-}
-
-/// Twice the pilot's uncertainty (two ticks over four calls), and then some.
-const PILOT_MARGIN: u32 = 64;
-
-const NONE: Name = Name("-", 0);
+use harness::{config, nothing, typical, unreachable_state, Clock, Name, Sample, Worst, NONE};
 
 /// The seeds of the family of ordinary states `update` is also measured on.
 const SEEDS: core::ops::Range<u32> = 100..148;
 
 type Alloc<const N: usize, F> = SampleAllocator<N, F>;
-type CvAlloc<const N: usize, F> = SampleAllocator<N, F, ControlVariates<N, F>>;
-
-/// One sample as the hot path takes it.
-#[derive(Clone, Copy)]
-struct Sample<const N: usize, F> {
-    technique: usize,
-    f: F,
-    pdfs: [F; N],
-}
 
 /// A state with the batch it records into.
 #[derive(Clone)]
@@ -221,9 +66,10 @@ fn copy_only<S: Clone, I>(state: &S, input: &I) {
     black_box(input);
 }
 
-fn nothing<S, I>(state: &S, input: &I) {
-    black_box(state);
-    black_box(input);
+/// The largest floor `1/N` allows, less an ulp's worth (so that `1 − N·floor`
+/// is positive: the floor's own branch of the steps).
+fn top_floor<const N: usize, F: Real>() -> F {
+    F::ONE / F::from_usize(N) * (F::ONE - F::EPSILON - F::EPSILON)
 }
 
 fn op_select<const N: usize, F: Real>(s: &Alloc<N, F>, u: &F) {
@@ -270,40 +116,7 @@ fn op_estimate<const N: usize, F: Real>(s: &Alloc<N, F>, _: &()) {
     black_box(s.estimate());
 }
 
-fn op_estimate_cv<const N: usize, F: Real>(s: &CvAlloc<N, F>, _: &()) {
-    black_box(s.estimate());
-}
-
 // Inputs.
-
-/// SPEC's costs, cycled over the N techniques.
-fn costs<const N: usize, F: Real>() -> [F; N] {
-    core::array::from_fn(|k| F::from_f64(COSTS[k % COSTS.len()]))
-}
-
-/// The largest floor `1/N` allows, less an ulp's worth (so that `1 − N·floor`
-/// is positive: the floor's own branch of the steps).
-fn top_floor<const N: usize, F: Real>() -> F {
-    F::ONE / F::from_usize(N) * (F::ONE - F::EPSILON - F::EPSILON)
-}
-
-fn config<const N: usize, F: Real>(strategy: Strategy, floor: F) -> Config<N, F> {
-    let warmup = Warmup::new(2).unwrap_or_default();
-    Config::new(strategy)
-        .with_costs(costs())
-        .with_floor(floor)
-        .with_warmup(warmup)
-}
-
-/// A sample of technique `technique`: pdfs in [0.1, 2.1), f in [−0.5, 2.5) times a
-/// factor of the technique (so that the techniques' moments differ).
-fn typical<const N: usize, F: Real>(rng: &mut XorShiftRng, technique: usize) -> Sample<N, F> {
-    let mut u = || F::unit_interval(rng.next_u64());
-    let pdfs = core::array::from_fn(|_| F::from_f64(0.1) + F::from_f64(2.0) * u());
-    let scale = F::from_usize(technique % 5 + 1);
-    let f = (F::from_f64(3.0) * u() - F::from_f64(0.5)) * scale;
-    Sample { technique, f, pdfs }
-}
 
 /// The adversarial samples of `record`, `learn` and `record_batch`, for the
 /// last technique unless named otherwise.
@@ -374,14 +187,6 @@ fn warm<const N: usize, F: Real>(config: Config<N, F>, seed: u64, samples: u32, 
         }
     }
     mis
-}
-
-/// Only reached if the default configuration is refused, which it is not.
-fn unreachable_state<T>() -> T {
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::wfi();
-    }
 }
 
 /// `mis` merged with itself until the counts are as large as they go (f32:
@@ -698,47 +503,7 @@ fn measure<W: Write, const N: usize, F: Real>(out: &mut W, clock: &Clock) -> cor
     }
     worst.print(out, name, N, "estimate")?;
 
-    let mut worst = Worst::new();
-    let mut retained = 0;
-    for (state_name, seed, samples, update_every) in [
-        ("fixed-alpha", 1, 16 * N as u32 + 8, 0),
-        ("alpha-moving", 2, 16 * N as u32 + 8, 1),
-        ("alpha-moving-long", 3, 256, 1),
-        ("few-samples", 4, N as u32 + 2, 1),
-        ("one-sample", 5, 1, 0),
-    ] {
-        let state = cv_warm::<N, F>(c, seed, samples, update_every);
-        let before = worst.instructions;
-        worst.see(
-            clock,
-            op_estimate_cv::<N, F>,
-            nothing,
-            (Name(state_name, 0), &state),
-            (NONE, &()),
-        );
-        if worst.instructions > before {
-            retained = state.estimator().fit().map_or(0, |fit| fit.retained);
-        }
-    }
-    worst.print(out, name, N, "estimate/ControlVariates")?;
-    writeln!(
-        out,
-        "# {name} N={N} estimate/ControlVariates: the worst fit kept {retained} of {N} directions"
-    )?;
     Ok(())
-}
-
-fn cv_warm<const N: usize, F: Real>(config: Config<N, F>, seed: u64, samples: u32, update_every: u32) -> CvAlloc<N, F> {
-    let mut mis = CvAlloc::<N, F>::with_estimator(config).unwrap_or_else(|_| unreachable_state());
-    let mut rng = XorShiftRng::seed_from_u64(seed);
-    for j in 0..samples {
-        let x = typical::<N, F>(&mut rng, j as usize % N);
-        let _ = mis.record(x.technique, x.f, &x.pdfs);
-        if update_every > 0 && (j + 1) % update_every == 0 {
-            mis.update();
-        }
-    }
-    mis
 }
 
 /// A short operation name, formatted without allocation.
@@ -789,39 +554,5 @@ fn measure_all<W: Write>(out: &mut W, clock: &Clock) -> core::fmt::Result {
 
 #[entry]
 fn main() -> ! {
-    let ok = match (cortex_m::Peripherals::take(), hio::hstdout()) {
-        (Some(p), Ok(mut out)) => {
-            let clock = Clock::new(p.SYST);
-            writeln!(
-                out,
-                "# calibration: {:.3} instructions per SysTick tick",
-                clock.instructions_per_tick
-            )
-            .is_ok()
-                && writeln!(
-                    out,
-                    "# precision: exact at {REPS} repetitions; +-{} instructions above {COSTLY} (at {COSTLY_REPS})",
-                    80 / COSTLY_REPS
-                )
-                .is_ok()
-                && measure_all(&mut out, &clock).is_ok()
-                && writeln!(out, "# done").is_ok()
-        }
-        _ => false,
-    };
-    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo) -> ! {
-    if let Ok(mut out) = hio::hstderr() {
-        let _ = writeln!(out, "panic: {info}");
-    }
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::wfi();
-    }
+    harness::run(measure_all)
 }
