@@ -210,14 +210,16 @@ fn doubled<const N: usize, F: Real>(mut mis: Alloc<N, F>, seed: u64) -> Alloc<N,
 }
 
 /// Every technique's `f/S` at the limit, learned only (so the gradient
-/// window stays empty), then merged with itself until the counts are as
-/// large as they go (f32) or 2^44 times larger, then one sample recorded:
-/// a window of one sample against the most samples, the most halvings.
+/// window stays empty), three samples each, then merged with itself until
+/// the counts are as large as they go (f32: 3 · 2^30 of a u32's 2^32 − 1)
+/// or 2^44 times larger, then one sample recorded: a window of one sample
+/// against the most samples, the most halvings (f32: ⌊log2(N · 2^30)⌋, the
+/// most a u32 count allows; f64: the cap of 40).
 fn extreme_merged<const N: usize, F: Real>(config: Config<N, F>, seed: u64) -> Alloc<N, F> {
     let mut mis = warm(config, seed, 0, 0);
     for k in 0..N {
         let pdfs = core::array::from_fn(|j| if j == k { F::ONE } else { F::ZERO });
-        for _ in 0..4 {
+        for _ in 0..3 {
             let _ = mis.learn(k, F::MAX_ABS, &pdfs);
         }
     }
