@@ -229,8 +229,9 @@ pub fn run(measure_all: fn(&mut hio::HostStream, &Clock) -> core::fmt::Result) -
             .is_ok()
                 && writeln!(
                     out,
-                    "# precision: exact at {REPS} repetitions; +-{} instructions above {COSTLY} (at {COSTLY_REPS})",
-                    80 / COSTLY_REPS
+                    "# precision: exact at {REPS} repetitions; within {} instructions above {COSTLY} (at {COSTLY_REPS})",
+                    // Two ticks over the repetitions, and the rounding.
+                    80_u32.div_ceil(COSTLY_REPS)
                 )
                 .is_ok()
                 && measure_all(&mut out, &clock).is_ok()

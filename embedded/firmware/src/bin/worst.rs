@@ -190,9 +190,11 @@ fn warm<const N: usize, F: Real>(config: Config<N, F>, seed: u64, samples: u32, 
 }
 
 /// `mis` merged with itself until the counts are as large as they go (f32:
-/// u32 counts) or 2^40 times larger, one sample recorded and an update after
-/// each doubling, so the gradient window of `Strategy::Optimal` stays at one
-/// sample: the most halvings of its step. Then one more sample, unupdated.
+/// u32 counts; from 12 samples per technique, 3 · 2^30 of its 2^32 − 1) or
+/// 2^40 times larger, one sample recorded and an update after each doubling,
+/// so the gradient window of `Strategy::Optimal` stays at one sample: the most
+/// halvings of its step where the window cannot be kept empty (N = 1). Then
+/// one more sample, unupdated.
 fn doubled<const N: usize, F: Real>(mut mis: Alloc<N, F>, seed: u64) -> Alloc<N, F> {
     let mut rng = XorShiftRng::seed_from_u64(seed);
     for j in 0..40 {
@@ -284,7 +286,7 @@ fn warming_up<const N: usize, F: Real>(config: Config<N, F>, seed: u64) -> Alloc
 }
 
 /// The states `update` is measured on, for one strategy.
-fn update_states<const N: usize, F: Real>(strategy: Strategy) -> [(&'static str, Alloc<N, F>); 17] {
+fn update_states<const N: usize, F: Real>(strategy: Strategy) -> [(&'static str, Alloc<N, F>); 18] {
     let floor = F::from_f64(0.01);
     let c = config::<N, F>(strategy, floor);
     let mut frozen = warm(c, 1, 64, 0);
@@ -299,7 +301,8 @@ fn update_states<const N: usize, F: Real>(strategy: Strategy) -> [(&'static str,
         ("floor-0", warm(config(strategy, F::ZERO), 1, 64, 0)),
         ("top-floor", warm(config(strategy, top_floor::<N, F>()), 1, 64, 0)),
         ("unit-costs", warm(c.with_costs([F::ONE; N]), 1, 64, 0)),
-        ("doubled", doubled(warm(c, 7, 16 * N as u32, 0), 8)),
+        ("doubled", doubled(warm(c, 7, 12 * N as u32, 0), 8)),
+        ("doubled-b", doubled(warm(c, 5, 16 * N as u32, 0), 6)),
         ("extreme-means", extreme(c, 9)),
         ("extreme-doubled", doubled(extreme(c, 9), 10)),
         ("extreme-merged", extreme_merged(c, 15)),
@@ -311,13 +314,14 @@ fn update_states<const N: usize, F: Real>(strategy: Strategy) -> [(&'static str,
 }
 
 /// The states `record`, `learn` and `record_batch` are measured on.
-fn record_states<const N: usize, F: Real>(strategy: Strategy) -> [(&'static str, Alloc<N, F>); 6] {
+fn record_states<const N: usize, F: Real>(strategy: Strategy) -> [(&'static str, Alloc<N, F>); 7] {
     let c = config::<N, F>(strategy, F::from_f64(0.01));
     [
         ("fresh", warm(c, 1, 0, 0)),
         ("warm", warm(c, 1, 64, 0)),
         ("updated", warm(c, 2, 256, 16)),
-        ("doubled", doubled(warm(c, 7, 16 * N as u32, 0), 8)),
+        ("doubled", doubled(warm(c, 7, 12 * N as u32, 0), 8)),
+        ("doubled-b", doubled(warm(c, 5, 16 * N as u32, 0), 6)),
         ("extreme-means", extreme(c, 9)),
         ("last-alpha-zero", last_alpha_zero(strategy)),
     ]
@@ -492,7 +496,7 @@ fn measure<W: Write, const N: usize, F: Real>(out: &mut W, clock: &Clock) -> cor
         ("fresh", warm(c, 1, 0, 0)),
         ("one-sample", warm(c, 1, 1, 0)),
         ("warm", warm(c, 1, 64, 0)),
-        ("doubled", doubled(warm(c, 7, 16 * N as u32, 0), 8)),
+        ("doubled", doubled(warm(c, 7, 12 * N as u32, 0), 8)),
         ("extreme-means", extreme(c, 9)),
     ] {
         worst.see(
