@@ -2,9 +2,8 @@
 //! several technique counts N: for each operation a set of adversarial inputs
 //! and states (the slow paths of the code: the rescaled pdf sum, the saturated
 //! gradient terms, the iteration cap of MEqEfficient, the halvings of
-//! `Strategy::Optimal`, full-rank control-variate fits, the floors, the
-//! refusals), each measured exactly, and the maximum printed with the input
-//! that gave it. `run.sh` checks every maximum against `embedded/worst-bounds.txt`.
+//! `Strategy::Optimal`, the floors, the refusals), each measured exactly,
+//! and the maximum printed with the state and input that gave it. `run.sh` checks every maximum against `embedded/worst-bounds.txt`.
 //!
 //! The method and the output format: `worst_harness.rs`. The control-variate
 //! estimate is measured by `worst_cv`, a binary of its own for the reason
