@@ -96,7 +96,7 @@ impl<F: Float> DecayingAccumulator<F> {
     }
 
     /// The total weight `W = Σ w` of its samples: at most `1/(1 − λ)`, about
-    /// `1.44` half-lives.
+    /// `1.44` half-lives, in one stream (merged states add their weights).
     pub const fn weight(&self) -> F {
         self.weight
     }

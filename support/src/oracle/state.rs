@@ -208,14 +208,12 @@ pub fn forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
 }
 
 /// A [`DecayingAccumulator`] of retention `λ`: its weights finite and
-/// non-negative, the total weight at most the geometric series `1/(1 − λ)`
-/// (and the count) to rounding, the effective count `W²/W₂` between the
+/// non-negative, the total weight at most the count to rounding (and, for a
+/// state that merged none, at most `1/(1 − λ)`; merged states add their
+/// weights, so that bound is not an invariant), the effective count `W²/W₂` between the
 /// weight (every weight is at most 1, so `W₂ ≤ W`) and the count, and the moments defined (and valid) only where a variance is.
 ///
-/// Rounding: each step `W ← λW + 1` adds at most `u (λW + 1)` to the error
-/// of `W`, and the error decays by `λ` per step, so `W ≤ (1 + 2u/(1 − λ)) /
-/// (1 − λ)` bounds it for any number of steps; checked with `4ε` for the
-/// factor. `W` and `W₂` are each within `T ε` relative after `T` steps of
+/// Rounding: `W` and `W₂` are each within `T ε` relative after `T` steps of
 /// the stream (`steps`: a rounded multiplication per step, an addition per
 /// own sample), so `W²/W₂` is within `(3T + 1) ε`; its bounds are checked
 /// with `4(1 + T) ε`.
@@ -228,14 +226,7 @@ pub fn decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F, steps:
         "weight {w:e} above the count {}",
         t.count()
     );
-    let lambda = retention.to_f64();
-    if lambda < 1.0 {
-        let series = 1.0 / (1.0 - lambda);
-        assert!(
-            w <= series * (1.0 + 4.0 * eps * series),
-            "weight {w:e} above 1/(1 − λ) = {series:e}"
-        );
-    }
+    assert!(retention > F::ZERO && retention <= F::ONE);
     // W ≤ W²/W₂ (every weight at most 1, so W₂ ≤ W) ≤ count (Cauchy–Schwarz).
     let n = t.count() as f64;
     let margin = 1.0 + 4.0 * eps * (1.0 + steps as f64);

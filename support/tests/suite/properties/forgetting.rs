@@ -3,11 +3,12 @@
 //! * Never forgetting is the default: with a half-life so long that the
 //!   retention rounds to 1, every result of a `Forgetting` state (each call's
 //!   outcome, α, the moments, the estimate) is that of the `Cumulative` one,
-//!   bit for bit, under any stream of valid and invalid samples, updates and
-//!   frame estimates.
+//!   bit for bit, under any stream of valid and invalid samples, updates,
+//!   frame estimates and merges.
 //! * States: after any stream every invariant of the oracle holds
-//!   (`oracle::forgetting_allocator`), and every refused call left the state
-//!   bit for bit as it was.
+//!   (`oracle::forgetting_allocator`), every refused call left the state
+//!   bit for bit as it was, and a state merged with a copy of itself has
+//!   every weight doubled and every mean unchanged.
 //! * Exactness: the weights, the weighted means and the weighted variance
 //!   of a technique are those of the explicit sums `Σ λ^(t−s) x_s`, to the
 //!   rounding bound derived at [`weighted_tolerances`].
@@ -37,6 +38,8 @@ enum Op<F> {
     Learn(Raw<F>),
     Update,
     TakeEstimate,
+    /// Merges a copy of the state into itself (every sample twice).
+    MergeCopy,
 }
 
 fn ops<F: TestFloat>(n: usize) -> impl Strategy<Value = Vec<Op<F>>> {
@@ -45,6 +48,7 @@ fn ops<F: TestFloat>(n: usize) -> impl Strategy<Value = Vec<Op<F>>> {
         2 => raw_of::<F>(n, 0.1).prop_map(Op::Learn),
         2 => Just(Op::Update),
         1 => Just(Op::TakeEstimate),
+        1 => Just(Op::MergeCopy),
     ];
     vec(op, 0..160)
 }
@@ -80,6 +84,10 @@ fn never_forgetting_is_cumulative<const N: usize, F: TestFloat>(
                 estimate_bits(plain.take_estimate()),
                 estimate_bits(tracking.take_estimate())
             ),
+            Op::MergeCopy => {
+                let (a, b) = (plain.clone(), tracking.clone());
+                prop_assert_eq!(plain.merge(&a), tracking.merge(&b));
+            }
         }
         prop_assert_eq!(oracle::bits(plain.alpha()), oracle::bits(tracking.alpha()));
         prop_assert_eq!(plain.samples(), tracking.samples());
@@ -121,6 +129,21 @@ fn forgetting_stream_is_valid_and_atomic<const N: usize, F: TestFloat>(
                 prop_assert_eq!(estimate_bits(mis.take_estimate()), estimate_bits(before.estimate()));
                 prop_assert!(mis.estimate().is_none());
                 false
+            }
+            Op::MergeCopy => {
+                let copy = mis.clone();
+                match mis.merge(&copy) {
+                    // Weights double, each technique's moments stay (to rounding).
+                    Ok(()) => {
+                        for i in 0..N {
+                            let (after, was) = (mis.technique(i).unwrap(), before.technique(i).unwrap());
+                            prop_assert_eq!(after.weight(), was.weight() + was.weight());
+                            prop_assert_eq!(after.own_mean(), was.own_mean());
+                        }
+                        false
+                    }
+                    Err(_) => true,
+                }
             }
         };
         if refused {
