@@ -12,7 +12,10 @@
 //! * [`SampleAllocator`] — the streaming state a sampling loop feeds one sample
 //!   at a time: it learns each technique's moments ([`TechniqueAccumulator`]),
 //!   recomputes the mixture `α` on [`SampleAllocator::update`], selects the
-//!   next technique, and keeps the running one-sample estimate.
+//!   next technique, and keeps the running one-sample estimate. Its memory
+//!   is a type parameter: every sample ([`Cumulative`], the default) or
+//!   exponentially forgotten ([`Forgetting`], with a [`HalfLife`]) for an
+//!   integrand that changes while it is sampled.
 //! * [`allocate`] — every allocation [`Rule`] as a pure function from
 //!   [`TechniqueMoments`] and costs to a [`Mixture`].
 //! * [`select`], [`select_rng`], [`TechniqueSequence`] — one-sample selection from
