@@ -155,7 +155,7 @@ echo "| 3, PrecisionWeighted | $pw_f32_n3 | $pw_f64_n3 |"
 step "instructions per operation (QEMU -icount shift=0, SysTick, calibrated)"
 qemu -icount shift=0 -kernel "$out/cost" | tee "$report/cost.txt" || fail "cost firmware exited non-zero"
 grep -q '^# calibration: 40.000 ' "$report/cost.txt" || fail "unexpected SysTick calibration"
-echo "# ControlVariates (cost_cv):" | tee -a "$report/cost.txt"
+echo "# ControlVariates and Forgetting (cost_cv):" | tee -a "$report/cost.txt"
 qemu -icount shift=0 -kernel "$out/cost_cv" | tee "$report/cost-cv.txt" | tee -a "$report/cost.txt" || fail "cost_cv firmware exited non-zero"
 grep -q '^# calibration: 40.000 ' "$report/cost-cv.txt" || fail "unexpected SysTick calibration (cost_cv)"
 

@@ -1,7 +1,9 @@
-//! Instructions per operation on the Cortex-M4F, for N = 3, f32 and f64, with
-//! `ControlVariates` as the estimator: `record` under MEq and under
-//! `Strategy::Optimal` (whose `record` reads the fitted `β`), `estimate` (the
-//! regression) and `update` under Optimal (which reads `Σ β_k`).
+//! Instructions per operation on the Cortex-M4F, for N = 3, f32 and f64, of
+//! the opt-in paths: with `ControlVariates` as the estimator, `record` under
+//! MEq and under `Strategy::Optimal` (whose `record` reads the fitted `β`),
+//! `estimate` (the regression) and `update` under Optimal (which reads
+//! `Σ β_k`); with `Forgetting` as the memory (half-life 10⁴ samples),
+//! `record` and `update` under MEq and under Optimal.
 //!
 //! The method, the clock and the sample pool are `cost`'s (see there), copied:
 //! a binary of its own, so that the figures of `cost` are those of a firmware
@@ -18,7 +20,7 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
-use misalloc::{Config, ControlVariates, Rule, SampleAllocator, Strategy};
+use misalloc::{Config, ControlVariates, Forgetting, HalfLife, Rule, SampleAllocator, Strategy};
 use misalloc_support::scenario::{Example1, Real, COSTS};
 use rand_core::{Rng, SeedableRng};
 use rand_xorshift::XorShiftRng;
@@ -176,6 +178,53 @@ fn measure<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
     Ok(())
 }
 
+/// `record` and `update` with the forgetting memory.
+fn measure_forgetting<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
+    let samples = pool::<F>();
+    let get = |j: u32| &samples[j as usize % POOL];
+    let touch = |j: u32| {
+        let s = get(j);
+        black_box((s.technique, s.f, &s.pdfs));
+    };
+    for strategy in [Strategy::Rule(Rule::MEq), Strategy::Optimal] {
+        let Ok(half_life) = HalfLife::new(10_000) else {
+            return out.write_str("config error\n");
+        };
+        let Ok(mut state) = SampleAllocator::with_memory(config::<F>(strategy), Forgetting::new(half_life)) else {
+            return out.write_str("config error\n");
+        };
+        for j in 0..REPS {
+            let s = get(j);
+            let _ = state.record(s.technique, s.f, &s.pdfs);
+        }
+        let warm = state.clone();
+        let record = clock.per_op(
+            REPS,
+            |j| {
+                let s = get(j);
+                let _ = black_box(state.record(black_box(s.technique), black_box(s.f), black_box(&s.pdfs)));
+            },
+            touch,
+        );
+        writeln!(out, "{} record forgetting {:?}: {:.0} instructions", F::NAME, strategy, record)?;
+        let update = clock.per_op(
+            UPDATE_REPS,
+            |_| {
+                let mut copy = black_box(warm.clone());
+                black_box(copy.update());
+                black_box(&copy);
+            },
+            |_| {
+                let copy = black_box(warm.clone());
+                black_box(copy.is_frozen());
+                black_box(&copy);
+            },
+        );
+        writeln!(out, "{} update forgetting {:?}: {:.0} instructions", F::NAME, strategy, update)?;
+    }
+    Ok(())
+}
+
 #[entry]
 fn main() -> ! {
     let ok = match (cortex_m::Peripherals::take(), hio::hstdout()) {
@@ -189,6 +238,8 @@ fn main() -> ! {
             .is_ok()
                 && measure::<_, f32>(&mut out, &clock).is_ok()
                 && measure::<_, f64>(&mut out, &clock).is_ok()
+                && measure_forgetting::<_, f32>(&mut out, &clock).is_ok()
+                && measure_forgetting::<_, f64>(&mut out, &clock).is_ok()
         }
         _ => false,
     };
