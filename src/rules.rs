@@ -69,7 +69,13 @@ impl Rule {
 
 /// The iteration cap of [`Rule::MEqEfficient`]. On reference Example 1 ([mathematics §6](crate::mathematics)) the iteration
 /// stops changing after about 20 steps; the cap bounds the time of every update.
+/// An iteration that settles in a rounding cycle of two ends as soon as the
+/// cycle shows, with the `α` the capped loop would have ended at (the same
+/// bits).
 pub const MEQ_EFFICIENT_ITERATIONS: usize = 64;
+
+/// The parity of the last iteration's index, `MEQ_EFFICIENT_ITERATIONS − 1`.
+const LAST_ITERATION_PARITY: usize = (MEQ_EFFICIENT_ITERATIONS - 1) % 2;
 
 /// The mixture a rule assigns to exact or estimated moments, with the defensive
 /// floor applied: `α = floor + (1 − N·floor) · ŵ`, `ŵ = w / Σ w`.
@@ -200,30 +206,151 @@ fn meq_efficient<const N: usize, F: Float>(
     let m_eq = moments.map(|m| m.m_eq / scale);
     let mu = moments.iter().fold(F::ZERO, |s, m| s + m.mu_eq / scale);
     let mu_sq = mu * mu;
-    for _ in 0..MEQ_EFFICIENT_ITERATIONS {
-        let a = alpha.as_array();
-        let total_cost = a.iter().zip(costs).fold(F::ZERO, |s, (&a, &c)| s + a * c);
-        let spread = m_eq
-            .iter()
-            .zip(a)
-            .fold(F::ZERO, |s, (&m, &a)| if a > F::ZERO { s + m * m / a } else { s });
-        let variance = (spread - mu_sq).max(F::ZERO);
-        let mut weights = [F::ZERO; N];
-        for (w, (&m, &c)) in weights.iter_mut().zip(m_eq.iter().zip(costs)) {
-            let denominator = (c * variance + total_cost * mu_sq).sqrt();
-            *w = if denominator > F::ZERO {
-                m / denominator
-            } else {
-                F::ZERO
-            };
-        }
-        if weights.iter().any(|w| !w.is_finite()) {
+    let mut previous = None;
+    for k in 0..MEQ_EFFICIENT_ITERATIONS {
+        let Some(next) = meq_efficient_step(&alpha, &m_eq, costs, mu_sq) else {
+            break;
+        };
+        if next == alpha {
             break;
         }
-        match normalise(weights) {
-            Some(next) if next != alpha => alpha = next,
-            _ => break,
+        if previous.as_ref() == Some(&next) {
+            // A rounding cycle of two: the remaining iterations would
+            // alternate between `next` and `alpha`; the one the cap would have
+            // stopped at is chosen by parity, so the result is the capped
+            // loop's, bit for bit, in a fraction of its time.
+            if k % 2 == LAST_ITERATION_PARITY {
+                alpha = next;
+            }
+            break;
         }
+        previous = Some(alpha);
+        alpha = next;
     }
     Ok(alpha)
+}
+
+/// One step of [`Rule::MEqEfficient`]'s fixed-point iteration from `alpha`,
+/// with `M_eq` and `μ` scaled by the largest `M_eq`; `None` where a weight
+/// is not finite or every weight is zero (the iteration stops there).
+fn meq_efficient_step<const N: usize, F: Float>(
+    alpha: &Mixture<N, F>,
+    m_eq: &[F; N],
+    costs: &[F; N],
+    mu_sq: F,
+) -> Option<Mixture<N, F>> {
+    let a = alpha.as_array();
+    let total_cost = a.iter().zip(costs).fold(F::ZERO, |s, (&a, &c)| s + a * c);
+    let spread = m_eq
+        .iter()
+        .zip(a)
+        .fold(F::ZERO, |s, (&m, &a)| if a > F::ZERO { s + m * m / a } else { s });
+    let variance = (spread - mu_sq).max(F::ZERO);
+    let mut weights = [F::ZERO; N];
+    for (w, (&m, &c)) in weights.iter_mut().zip(m_eq.iter().zip(costs)) {
+        let denominator = (c * variance + total_cost * mu_sq).sqrt();
+        *w = if denominator > F::ZERO {
+            m / denominator
+        } else {
+            F::ZERO
+        };
+    }
+    if weights.iter().any(|w| !w.is_finite()) {
+        return None;
+    }
+    normalise(weights)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::arithmetic_side_effects)]
+mod tests {
+    use super::{allocate, meq_efficient_step, Rule, MEQ_EFFICIENT_ITERATIONS};
+    use crate::float::Float;
+    use crate::mixture::Mixture;
+    use crate::moments::TechniqueMoments;
+
+    /// The iteration without the early end of a two-cycle: every step up to
+    /// the cap or a fixed point.
+    fn capped<const N: usize, F: Float>(moments: &[TechniqueMoments<F>; N], costs: &[F; N]) -> Mixture<N, F> {
+        // `allocate` divides the costs by the largest first.
+        let largest = costs.iter().fold(F::ZERO, |s, &c| s.max(c));
+        let costs = &costs.map(|c| c / largest);
+        let start = allocate(Rule::MEq, moments, costs, F::ZERO).unwrap();
+        let scale = moments.iter().fold(F::ZERO, |s, m| s.max(m.m_eq));
+        let m_eq = moments.map(|m| m.m_eq / scale);
+        let mu = moments.iter().fold(F::ZERO, |s, m| s + m.mu_eq / scale);
+        let mut alpha = start;
+        for _ in 0..MEQ_EFFICIENT_ITERATIONS {
+            match meq_efficient_step(&alpha, &m_eq, costs, mu * mu) {
+                Some(next) if next != alpha => alpha = next,
+                _ => break,
+            }
+        }
+        alpha
+    }
+
+    /// Moments and costs from a fixed pseudo-random sequence (SplitMix64).
+    fn draw<const N: usize, F: Float>(state: &mut u64) -> ([TechniqueMoments<F>; N], [F; N]) {
+        let mut next = || {
+            *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = *state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let moments = core::array::from_fn(|_| {
+            let (mu_eq, spread) = (0.1 + 5.0 * next(), 0.1 + 3.0 * next());
+            TechniqueMoments {
+                mu_eq: F::from_f64(mu_eq),
+                m_eq: F::from_f64((mu_eq * mu_eq + spread * spread).sqrt()),
+                ..Default::default()
+            }
+        });
+        let costs = core::array::from_fn(|_| F::from_f64(0.5 + 8.0 * next()));
+        (moments, costs)
+    }
+
+    /// The early end gives the capped loop's bits, and the draws include cycles.
+    fn same_as_capped<const N: usize, F: Float>() -> usize {
+        let mut state = 7;
+        let mut cycles = 0;
+        for _ in 0..4000 {
+            let (moments, costs) = draw::<N, F>(&mut state);
+            let want = capped(&moments, &costs);
+            let got = allocate(Rule::MEqEfficient, &moments, &costs, F::ZERO).unwrap();
+            assert_eq!(
+                want.as_array().map(|a| a.into_f64().to_bits()),
+                got.as_array().map(|a| a.into_f64().to_bits()),
+                "{moments:?} {costs:?}"
+            );
+            let largest = costs.iter().fold(F::ZERO, |s, &c| s.max(c));
+            let costs = costs.map(|c| c / largest);
+            let mut alpha = allocate(Rule::MEq, &moments, &costs, F::ZERO).unwrap();
+            let scale = moments.iter().fold(F::ZERO, |s, m| s.max(m.m_eq));
+            let m_eq = moments.map(|m| m.m_eq / scale);
+            let mu = moments.iter().fold(F::ZERO, |s, m| s + m.mu_eq / scale);
+            let mut steps = 0;
+            while let Some(next) = meq_efficient_step(&alpha, &m_eq, &costs, mu * mu) {
+                if next == alpha || steps == MEQ_EFFICIENT_ITERATIONS {
+                    break;
+                }
+                alpha = next;
+                steps += 1;
+            }
+            cycles += usize::from(steps == MEQ_EFFICIENT_ITERATIONS);
+        }
+        cycles
+    }
+
+    #[test]
+    fn a_two_cycle_ends_with_the_capped_result() {
+        let cycles = [
+            same_as_capped::<2, f32>(),
+            same_as_capped::<3, f32>(),
+            same_as_capped::<3, f64>(),
+            same_as_capped::<8, f64>(),
+        ];
+        // Not a vacuous check: some draws of each kind run to the cap.
+        assert!(cycles.iter().all(|&c| c > 0), "{cycles:?}");
+    }
 }
