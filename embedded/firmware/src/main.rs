@@ -10,7 +10,9 @@ use core::fmt::Write;
 use core::mem::size_of;
 
 use cortex_m_rt::entry;
+// The panic handler (print the message, exit with a failure code).
 use cortex_m_semihosting::{debug, hio};
+use firmware as _;
 use misalloc::{ControlVariates, PrecisionWeighted, SampleAllocator};
 use misalloc_support::scenario;
 
@@ -78,17 +80,6 @@ fn main() -> ! {
         Err(()) => false,
     };
     debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo) -> ! {
-    if let Ok(mut out) = hio::hstderr() {
-        let _ = writeln!(out, "panic: {info}");
-    }
-    debug::exit(debug::EXIT_FAILURE);
     loop {
         cortex_m::asm::wfi();
     }

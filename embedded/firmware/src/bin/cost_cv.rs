@@ -16,93 +16,12 @@
 use core::fmt::Write;
 use core::hint::black_box;
 
-use cortex_m::peripheral::syst::SystClkSource;
-use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
+use firmware::clock::Clock;
+use firmware::cost::{pool, Sample, POOL, REPS, UPDATE_REPS};
 use misalloc::{Config, ControlVariates, Forgetting, HalfLife, Rule, SampleAllocator, Strategy};
-use misalloc_support::scenario::{Example1, Real, COSTS};
-use rand_core::{Rng, SeedableRng};
-use rand_xorshift::XorShiftRng;
-
-/// Distinct precomputed samples, cycled through.
-const POOL: usize = 256;
-/// Repetitions of `record` and the other cheap operations.
-const REPS: u32 = 4096;
-/// Repetitions of `update`.
-const UPDATE_REPS: u32 = 64;
-
-struct Clock {
-    /// Owned, so that nothing else reconfigures it.
-    _syst: SYST,
-    instructions_per_tick: f64,
-}
-
-impl Clock {
-    fn now(&self) -> u32 {
-        SYST::get_current()
-    }
-
-    /// Ticks since `start` (the counter counts down; one wrap at most).
-    fn since(&self, start: u32) -> u32 {
-        start.wrapping_sub(self.now()) & 0x00FF_FFFF
-    }
-
-    fn new(mut syst: SYST) -> Self {
-        syst.set_clock_source(SystClkSource::Core);
-        syst.set_reload(0x00FF_FFFF);
-        syst.clear_current();
-        syst.enable_counter();
-        let mut clock = Clock {
-            _syst: syst,
-            instructions_per_tick: 1.0,
-        };
-        // `subs; bne` per iteration: exactly 2 instructions each.
-        let iterations: u32 = 1_000_000;
-        let start = clock.now();
-        unsafe {
-            core::arch::asm!("1:", "subs {0}, #1", "bne 1b", inout(reg) iterations => _, options(nomem, nostack));
-        }
-        let ticks = clock.since(start);
-        clock.instructions_per_tick = 2.0 * f64::from(iterations) / f64::from(ticks.max(1));
-        clock
-    }
-
-    /// Instructions per repetition of `op`, less those of `baseline`.
-    fn per_op(&self, reps: u32, mut op: impl FnMut(u32), mut baseline: impl FnMut(u32)) -> f64 {
-        let start = self.now();
-        for j in 0..reps {
-            baseline(j);
-        }
-        let base = self.since(start);
-        let start = self.now();
-        for j in 0..reps {
-            op(j);
-        }
-        let full = self.since(start);
-        (f64::from(full) - f64::from(base)) * self.instructions_per_tick / f64::from(reps)
-    }
-}
-
-struct Sample<F> {
-    technique: usize,
-    f: F,
-    pdfs: [F; 3],
-}
-
-fn pool<F: Real>() -> [Sample<F>; POOL] {
-    let example = Example1::<F>::new();
-    let mut rng = XorShiftRng::seed_from_u64(7);
-    core::array::from_fn(|j| {
-        let technique = j % 3;
-        let x = example.sample(technique, F::unit_interval(rng.next_u64()));
-        Sample {
-            technique,
-            f: example.f(x),
-            pdfs: example.pdfs(x),
-        }
-    })
-}
+use misalloc_support::scenario::{Real, COSTS};
 
 /// `cost`'s configuration: SPEC's costs, floor 0.01.
 fn config<F: Real>(strategy: Strategy) -> Config<3, F> {
@@ -206,7 +125,13 @@ fn measure_forgetting<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fm
             },
             touch,
         );
-        writeln!(out, "{} record forgetting {:?}: {:.0} instructions", F::NAME, strategy, record)?;
+        writeln!(
+            out,
+            "{} record forgetting {:?}: {:.0} instructions",
+            F::NAME,
+            strategy,
+            record
+        )?;
         let update = clock.per_op(
             UPDATE_REPS,
             |_| {
@@ -220,7 +145,13 @@ fn measure_forgetting<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fm
                 black_box(&copy);
             },
         );
-        writeln!(out, "{} update forgetting {:?}: {:.0} instructions", F::NAME, strategy, update)?;
+        writeln!(
+            out,
+            "{} update forgetting {:?}: {:.0} instructions",
+            F::NAME,
+            strategy,
+            update
+        )?;
     }
     Ok(())
 }
@@ -244,17 +175,6 @@ fn main() -> ! {
         _ => false,
     };
     debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo) -> ! {
-    if let Ok(mut out) = hio::hstderr() {
-        let _ = writeln!(out, "panic: {info}");
-    }
-    debug::exit(debug::EXIT_FAILURE);
     loop {
         cortex_m::asm::wfi();
     }

@@ -21,8 +21,7 @@ use misalloc_support::scenario::Real;
 use rand_core::SeedableRng;
 use rand_xorshift::XorShiftRng;
 
-#[path = "../worst_harness.rs"]
-mod harness;
+use firmware::worst as harness;
 
 use harness::{config, nothing, typical, unreachable_state, Clock, Name, Worst, NONE};
 

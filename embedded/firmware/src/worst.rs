@@ -1,8 +1,7 @@
 //! The measuring harness of the `worst` and `worst_cv` firmware: the
 //! calibrated SysTick clock, the exact per-call count of one input, the
-//! maximum over inputs, and the typical samples and configuration. Included
-//! by both binaries as a module (`#[path]`), so that each is one crate, as
-//! `cost` and `cost_cv` are.
+//! maximum over inputs, and the typical samples and configuration, in the
+//! firmware crate's library, which both binaries use.
 //!
 //! Method: QEMU with `-icount shift=0` (one instruction per nanosecond, the
 //! SysTick once per 40 instructions, calibrated as in `cost`). Each input is
@@ -23,8 +22,6 @@
 use core::fmt::Write;
 use core::hint::black_box;
 
-use cortex_m::peripheral::syst::SystClkSource;
-use cortex_m::peripheral::SYST;
 use cortex_m_semihosting::{debug, hio};
 use misalloc::{Config, Strategy, Warmup};
 use misalloc_support::scenario::{Real, COSTS};
@@ -37,42 +34,7 @@ pub const REPS: u32 = 256;
 pub const COSTLY_REPS: u32 = 32;
 pub const COSTLY: u32 = 40_000;
 
-pub struct Clock {
-    /// Owned, so that nothing else reconfigures it.
-    _syst: SYST,
-    pub instructions_per_tick: f64,
-}
-
-impl Clock {
-    pub fn now(&self) -> u32 {
-        SYST::get_current()
-    }
-
-    /// Ticks since `start` (the counter counts down; one wrap at most).
-    pub fn since(&self, start: u32) -> u32 {
-        start.wrapping_sub(self.now()) & 0x00FF_FFFF
-    }
-
-    pub fn new(mut syst: SYST) -> Self {
-        syst.set_clock_source(SystClkSource::Core);
-        syst.set_reload(0x00FF_FFFF);
-        syst.clear_current();
-        syst.enable_counter();
-        let mut clock = Clock {
-            _syst: syst,
-            instructions_per_tick: 1.0,
-        };
-        // `subs; bne` per iteration: exactly 2 instructions each.
-        let iterations: u32 = 1_000_000;
-        let start = clock.now();
-        unsafe {
-            core::arch::asm!("1:", "subs {0}, #1", "bne 1b", inout(reg) iterations => _, options(nomem, nostack));
-        }
-        let ticks = clock.since(start);
-        clock.instructions_per_tick = 2.0 * f64::from(iterations) / f64::from(ticks.max(1));
-        clock
-    }
-}
+pub use crate::clock::Clock;
 
 /// Ticks of `reps` calls of `f(state, input)`. Out of line and through a
 /// function pointer: the same loop code for the operation and for its baseline.
@@ -115,6 +77,12 @@ pub struct Worst {
     input: Name,
     /// Whether any input has been measured.
     seen: bool,
+}
+
+impl Default for Worst {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl Worst {
@@ -240,17 +208,6 @@ pub fn run(measure_all: fn(&mut hio::HostStream, &Clock) -> core::fmt::Result) -
         _ => false,
     };
     debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo) -> ! {
-    if let Ok(mut out) = hio::hstderr() {
-        let _ = writeln!(out, "panic: {info}");
-    }
-    debug::exit(debug::EXIT_FAILURE);
     loop {
         cortex_m::asm::wfi();
     }
