@@ -107,9 +107,31 @@ impl<F: Float> RunningMoments<F> {
         if x.abs() > F::MAX_ABS {
             return Err(Error::Overflow);
         }
-        let count = self.count().checked_add(1).ok_or(Error::Overflow)?;
-        let (mean, sum_sq_dev, carry) = F::welford(self.mean, self.sum_sq_dev, self.carry, x, F::from_u64(count));
-        Self::checked(count, mean, sum_sq_dev, carry)
+        self.pushed_bounded(x)
+    }
+
+    /// [`RunningMoments::pushed`] for a value already known to be finite and
+    /// at most [`Float::MAX_ABS`] in magnitude (a ratio that
+    /// [`crate::sample::bounded`] passed): the same result, bit for bit,
+    /// without checking `x` again.
+    #[inline]
+    pub(crate) fn pushed_bounded(&self, x: F) -> Result<Self, Error> {
+        let (count, n) = F::next_count(self.count).ok_or(Error::Overflow)?;
+        let (mean, sum_sq_dev, carry) = F::welford(self.mean, self.sum_sq_dev, self.carry, x, n);
+        // As in `checked`. The compensated `f32` mean can step past `x` by its
+        // carried error, so the mean is checked too.
+        if mean.abs() <= F::MAX_ABS && sum_sq_dev.is_finite() && sum_sq_dev <= F::MAX / (F::ONE + F::ONE) {
+            Ok(RunningMoments {
+                count,
+                mean,
+                // `max(0)` as a comparison: the same value (the sum is never
+                // `-0`), without a call to `fmaxf` on targets with no max instruction.
+                sum_sq_dev: if sum_sq_dev < F::ZERO { F::ZERO } else { sum_sq_dev },
+                carry,
+            })
+        } else {
+            Err(Error::Overflow)
+        }
     }
 
     /// Combines `other` into `self`, as if its values had been pushed here.

@@ -136,6 +136,12 @@ pub(crate) mod sealed {
         fn is_infinite(self) -> bool;
         /// `n as Self` (rounded to nearest).
         fn from_u64(n: u64) -> Self;
+        /// `count + 1` and its value as `Self` (rounded to nearest, as
+        /// [`Real::from_u64`] rounds it), `None` when it does not fit in
+        /// [`Real::Count`]. In the count's own width: for `f32` a `u32` add
+        /// and one conversion, no 64-bit arithmetic (which a Cortex-M4 links as
+        /// library routines).
+        fn next_count(count: Self::Count) -> Option<(Self::Count, Self)>;
         /// `n as Self` (exact for `f64`, rounded to nearest for `f32`).
         fn from_u32(n: u32) -> Self;
         /// `n as Self` (rounded to nearest).
@@ -203,6 +209,11 @@ impl Real for f64 {
     fn from_u64(n: u64) -> Self {
         n as f64
     }
+    #[inline]
+    fn next_count(count: u64) -> Option<(u64, Self)> {
+        let next = count.checked_add(1)?;
+        Some((next, next as f64))
+    }
     fn from_u32(n: u32) -> Self {
         f64::from(n)
     }
@@ -266,6 +277,12 @@ impl Real for f32 {
     }
     fn from_u64(n: u64) -> Self {
         n as f32
+    }
+    #[inline]
+    fn next_count(count: u32) -> Option<(u32, Self)> {
+        let next = count.checked_add(1)?;
+        // The same rounding as `from_u64(u64::from(next))`.
+        Some((next, next as f32))
     }
     fn from_u32(n: u32) -> Self {
         n as f32
