@@ -4,6 +4,7 @@
 use crate::error::Error;
 use crate::float::Float;
 use crate::moments::TechniqueMoments;
+use crate::sample::CheckedSample;
 
 /// Running count, mean and sum of squared deviations of a stream of numbers.
 ///
@@ -281,6 +282,29 @@ struct Deviations<F> {
 }
 
 impl<F: Float> Deviations<F> {
+    /// One plain Welford step with value `x`, the `n`-th: `mean + (x − mean)/n`
+    /// and `sum_sq_dev + (x − mean)(x − mean')`. The same bits as
+    /// [`Compensated::welford`] with no carry, in either float type.
+    ///
+    /// For `|x|` and `|mean|` at most [`Float::MAX_ABS`] and the invariant that
+    /// an empty stream has mean 0, the new mean lies between the old one and
+    /// `x` (`n = 1`: it is `x`; `n ≥ 2`: `|fl(fl(x − mean)/n)| < |x − mean|`,
+    /// and rounding to nearest keeps a value between two floats between them),
+    /// so it is bounded as `x` is and the increment `δ (x − mean')` is a
+    /// product of two factors of the sign of `δ` (or zero): the sum is never
+    /// negative, and it is finite whenever the old one was at most `MAX / 2`
+    /// (an increment is at most `(2 MAX_ABS)²`, so the new sum stays below `MAX`). Only the
+    /// bound of the sum is left to check.
+    #[inline]
+    fn pushed(self, x: F, n: F) -> Self {
+        let delta = x - self.mean;
+        let mean = self.mean + delta / n;
+        Deviations {
+            mean,
+            sum_sq_dev: self.sum_sq_dev + delta * (x - mean),
+        }
+    }
+
     fn with_count(self, count: F::Count) -> RunningMoments<F> {
         RunningMoments {
             count,
@@ -343,6 +367,26 @@ impl<F: Float> TechniqueAccumulator<F> {
         })
     }
 
+    /// [`TechniqueAccumulator::pushed`] for a checked sample, whose ratios are
+    /// finite and at most [`Float::MAX_ABS`] in magnitude: the same result and
+    /// the same error ([`Error::Overflow`], for the count or either sum of
+    /// squares), bit for bit, with one count for both streams and without the
+    /// checks that a bounded value and a bounded mean cannot fail
+    /// ([`Deviations::pushed`]).
+    #[inline]
+    pub(crate) fn pushed_checked(&self, sample: &CheckedSample<F>) -> Result<Self, Error> {
+        let (count, n) = F::next_count(self.count).ok_or(Error::Overflow)?;
+        let eq = self.eq.pushed(sample.f_over_sum, n);
+        let own = self.own.pushed(sample.f_over_own, n);
+        let limit = F::MAX / (F::ONE + F::ONE);
+        // `≤` is false for NaN and `+∞` too.
+        if eq.sum_sq_dev <= limit && own.sum_sq_dev <= limit {
+            Ok(TechniqueAccumulator { count, eq, own })
+        } else {
+            Err(Error::Overflow)
+        }
+    }
+
     /// The combination of two accumulators of the same technique.
     ///
     /// # Errors
@@ -369,5 +413,133 @@ impl<F: Float> TechniqueAccumulator<F> {
             second_moment: own.mean_square()?,
             variance: own.variance()?,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Deviations, RunningMoments, TechniqueAccumulator};
+    use crate::error::Error;
+    use crate::float::sealed::Real;
+    use crate::float::Float;
+    use crate::sample::CheckedSample;
+
+    /// A push as it was before the checked-sample path: the generic Welford
+    /// step with no carry and the count through `u64`, then every check of
+    /// `RunningMoments::checked`.
+    fn reference_stream<F: Float>(count: u64, stream: Deviations<F>, x: F) -> Result<RunningMoments<F>, Error> {
+        if !x.is_finite() {
+            return Err(Error::NonFiniteValue);
+        }
+        if x.abs() > F::MAX_ABS {
+            return Err(Error::Overflow);
+        }
+        let count = count.checked_add(1).ok_or(Error::Overflow)?;
+        let (mean, sum, carry) = F::welford(stream.mean, stream.sum_sq_dev, F::NO_CARRY, x, F::from_u64(count));
+        RunningMoments::checked(count, mean, sum, carry)
+    }
+
+    fn reference<F: Float>(a: &TechniqueAccumulator<F>, s: F, g: F) -> Result<TechniqueAccumulator<F>, Error> {
+        let eq = reference_stream(a.count(), a.eq, s)?;
+        let own = reference_stream(a.count(), a.own, g)?;
+        Ok(TechniqueAccumulator {
+            count: own.count,
+            eq: Deviations::of(eq),
+            own: Deviations::of(own),
+        })
+    }
+
+    /// Values over the whole bounded range: ordinary, tiny, subnormal, at and
+    /// near `MAX_ABS`, of both signs.
+    fn values<F: Float>(bits: &mut u64) -> F {
+        *bits = bits
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        let r = *bits >> 11;
+        let magnitude = match r % 8 {
+            0 => F::MAX_ABS,
+            1 => F::MAX_ABS.scale_by_power_of_two(-1),
+            2 => F::MIN_SUBNORMAL,
+            3 => F::ZERO,
+            4 => F::from_u64(r % 1000).scale_by_power_of_two(0_i32.wrapping_sub(((r >> 10) % 40) as i32)),
+            _ => F::from_u64(r % 100_000).scale_by_power_of_two((((r >> 20) % 130) as i32).wrapping_sub(65)),
+        };
+        let magnitude = if magnitude.abs() > F::MAX_ABS {
+            F::MAX_ABS
+        } else {
+            magnitude
+        };
+        if (r >> 40) & 1 == 0 {
+            magnitude
+        } else {
+            -magnitude
+        }
+    }
+
+    fn same<F: Float>(a: &TechniqueAccumulator<F>, b: &TechniqueAccumulator<F>) -> bool {
+        let bits = |x: F| x.into_f64().to_bits();
+        a.count == b.count
+            && [a.eq.mean, a.eq.sum_sq_dev, a.own.mean, a.own.sum_sq_dev].map(bits)
+                == [b.eq.mean, b.eq.sum_sq_dev, b.own.mean, b.own.sum_sq_dev].map(bits)
+    }
+
+    /// The checked-sample path and the public `pushed` give the reference's
+    /// bits and errors, over streams that overflow now and then.
+    fn checked_path_is_the_reference<F: Float>() {
+        let mut bits = 7;
+        for run in 0..200 {
+            let mut a = TechniqueAccumulator::<F>::new();
+            for _ in 0..=(run % 50) {
+                let (s, g) = (values::<F>(&mut bits), values::<F>(&mut bits));
+                let want = reference(&a, s, g);
+                let sample = CheckedSample {
+                    technique: 0,
+                    f_over_sum: s,
+                    f_over_own: g,
+                };
+                for got in [a.pushed_checked(&sample), a.pushed(s, g)] {
+                    match (&want, &got) {
+                        (Ok(w), Ok(g)) => assert!(same(w, g), "{w:?} {g:?}"),
+                        (w, g) => assert_eq!(w, g),
+                    }
+                }
+                if let Ok(next) = want {
+                    a = next;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn checked_path_is_the_reference_f64() {
+        checked_path_is_the_reference::<f64>();
+    }
+
+    #[test]
+    fn checked_path_is_the_reference_f32() {
+        checked_path_is_the_reference::<f32>();
+    }
+
+    #[test]
+    fn full_count_is_refused_with_nothing_changed() {
+        let mut a = TechniqueAccumulator::<f32>::new();
+        a.count = u32::MAX;
+        let sample = CheckedSample {
+            technique: 0,
+            f_over_sum: 1.0,
+            f_over_own: 1.0,
+        };
+        assert_eq!(a.pushed_checked(&sample), Err(Error::Overflow));
+        assert_eq!(a.pushed(1.0, 1.0), Err(Error::Overflow));
+        let full = RunningMoments::<f32> {
+            count: u32::MAX,
+            ..RunningMoments::new()
+        };
+        assert_eq!(full.pushed(1.0), Err(Error::Overflow));
+        assert_eq!(
+            <f32 as Real>::next_count(u32::MAX - 1),
+            Some((u32::MAX, 4_294_967_296.0))
+        );
+        assert_eq!(<f64 as Real>::next_count(u64::MAX), None);
     }
 }

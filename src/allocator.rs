@@ -252,7 +252,7 @@ impl<const N: usize, F: Float, E: Estimator<N, F>> SampleAllocator<N, F, E> {
             .techniques
             .get(technique)
             .ok_or(Error::TechniqueOutOfRange { technique, count: N })?;
-        Ok((technique, current.pushed(sample.f_over_sum, sample.f_over_own)?))
+        Ok((technique, current.pushed_checked(sample)?))
     }
 
     /// Commits a learned accumulator and, where the strategy observed the

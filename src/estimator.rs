@@ -101,7 +101,9 @@ impl<const N: usize, F: Float> sealed::Observe<N, F> for RunningMoments<F> {
     }
     #[inline]
     fn observed(&self, _f: F, ratio: F, _alpha: &[F; N], _pdfs: &[F; N]) -> Result<Self, Error> {
-        self.pushed(ratio)
+        // `ratio` is `f/q_α` of a checked sample, already bounded
+        // (`weighted_ratio`, `weighted_density`).
+        self.pushed_bounded(ratio)
     }
     fn merged(&self, other: &Self) -> Result<Self, Error> {
         RunningMoments::merged(self, other)
