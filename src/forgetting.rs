@@ -43,7 +43,8 @@ impl HalfLife {
     /// rounded to `F` from its `f64` value (`libm`, the same bits on every
     /// target). It is exactly 1 for half-lives of about `2^53` samples and
     /// more (`2^24` for `f32`): then nothing is forgotten, and [`Forgetting`]
-    /// gives the bits of [`crate::Cumulative`].
+    /// gives the bits of [`crate::Cumulative`] (in `f32` while a technique
+    /// has fewer than `2^24` samples, where an `f32` weight stops counting).
     #[must_use]
     pub fn retention<F: Float>(self) -> F {
         // u64 → f64 rounds above 2^53, which moves λ by far less than an ulp.

@@ -7,6 +7,7 @@ use crate::accumulator::TechniqueAccumulator;
 use crate::error::Error;
 use crate::float::Float;
 use crate::moments::TechniqueMoments;
+use crate::sample::CheckedSample;
 
 /// The memory of a [`crate::SampleAllocator`]: how the techniques' samples
 /// become the moments the rules read. Sealed; the crate provides
@@ -45,8 +46,8 @@ pub(crate) mod sealed {
         type Staged;
         /// The same settings, no sample.
         fn forked(&self) -> Self;
-        /// The memory with a checked sample of `technique` learned, staged:
-        /// its ratios `f/S` and `f/p_i`.
+        /// The memory with a sample of `technique` learned, staged: its
+        /// ratios `f/S` and `f/p_i`, which `sample::check` has bounded.
         fn staged(&self, technique: usize, f_over_sum: F, f_over_own: F) -> Result<Self::Staged, Error>;
         /// Writes a staged sample back.
         fn commit(&mut self, staged: Self::Staged);
@@ -117,7 +118,14 @@ impl<const N: usize, F: Float> sealed::Remember<N, F> for Cumulative<N, F> {
             .techniques
             .get(technique)
             .ok_or(Error::TechniqueOutOfRange { technique, count: N })?;
-        Ok((technique, current.pushed(f_over_sum, f_over_own)?))
+        // The ratios are a checked sample's: the accumulator skips the checks
+        // `sample::check` has made.
+        let sample = CheckedSample {
+            technique,
+            f_over_sum,
+            f_over_own,
+        };
+        Ok((technique, current.pushed_checked(&sample)?))
     }
 
     #[inline]
