@@ -3,7 +3,7 @@
 //! it under `target/render/cache/`). `--quick` is the smoke version of a few
 //! seconds (a small image), `--threads N` sets the worker count (the images
 //! are the same bits for any), `--out DIR` the output folder (default
-//! `target/render`).
+//! `target/render`, `target/render/quick` with `--quick`).
 //!
 //! What it does, in order:
 //!
@@ -61,7 +61,7 @@ const FULL: Plan = Plan {
     search_samples: 24,
     search_steps: 10,
     timing_samples: 12,
-    timing_repeats: 5,
+    timing_repeats: 15,
 };
 
 const QUICK: Plan = Plan {
@@ -101,7 +101,7 @@ const USAGE: &str = "usage: render [--quick] [--threads N] [--out DIR]
   --quick       a small image and few samples: a smoke run of a few seconds
   --threads N   worker threads (default: all cores); the images do not depend on it
   --out DIR     where to write report.md, the CSV files and the pictures
-                (default target/render)";
+                (default target/render, with --quick target/render/quick)";
 
 fn parse() -> Result<Option<Options>, String> {
     let mut args = std::env::args().skip(1);
@@ -127,7 +127,7 @@ fn parse() -> Result<Option<Options>, String> {
         std::env::var_os("CARGO_TARGET_DIR")
             .map(PathBuf::from)
             .unwrap_or_else(|| workspace.join("target"))
-            .join("render")
+            .join(if quick { "render/quick" } else { "render" })
     });
     Ok(Some(Options {
         plan: if quick { QUICK } else { FULL },
@@ -380,7 +380,9 @@ fn run(options: &Options) -> Result<(), Box<dyn std::error::Error>> {
     // shared: wall time would count the other processes' turns).
     let timer = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     for r in 0..plan.timing_repeats {
-        for run in runs.iter_mut() {
+        let count = runs.len();
+        for k in 0..count {
+            let run = &mut runs[(k + r) % count];
             bar.set_message(format!(
                 "timing {} ({}/{})",
                 run.method.name(),
@@ -434,20 +436,31 @@ fn run(options: &Options) -> Result<(), Box<dyn std::error::Error>> {
 /// Per-method summary numbers.
 struct Row {
     rel: (f64, f64),
+    /// Median time per sample.
     seconds: f64,
-    seconds_range: (f64, f64),
+    /// The time per sample over the balance heuristic's: the median over
+    /// the repeats of the ratio within each repeat (paired, so that a slow
+    /// spell of the machine cancels), and its quartiles.
+    ratio: f64,
+    ratio_quartiles: (f64, f64),
+}
+
+fn quantile(mut x: Vec<f64>, q: f64) -> f64 {
+    x.sort_by(f64::total_cmp);
+    let k = ((x.len() - 1) as f64 * q).round() as usize;
+    x[k]
 }
 
 fn rows(runs: &[MethodRuns]) -> Vec<Row> {
     runs.iter()
         .map(|r| {
             let last = r.rel_mse.last().map(Vec::as_slice).unwrap_or(&[]);
-            let lo = r.timings.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = r.timings.iter().copied().fold(0.0, f64::max);
+            let ratios: Vec<f64> = r.timings.iter().zip(&runs[0].timings).map(|(t, b)| t / b).collect();
             Row {
                 rel: mean_se(last),
                 seconds: median(r.timings.clone()),
-                seconds_range: (lo, hi),
+                ratio: median(ratios.clone()),
+                ratio_quartiles: (quantile(ratios.clone(), 0.25), quantile(ratios, 0.75)),
             }
         })
         .collect()
@@ -470,7 +483,8 @@ fn report(
     let f = plan.frame;
     let rows = rows(runs);
     let (balance, global) = (&rows[0], &rows[2]);
-    let eq_time = |r: &Row| r.rel.0 * r.seconds / balance.seconds;
+    let eq_time = |r: &Row| r.rel.0 * r.ratio;
+    let _ = balance;
     let _ = writeln!(s, "# Direct lighting: misalloc per tile against fixed MIS heuristics\n");
     let _ = writeln!(
         s,
@@ -512,34 +526,38 @@ fn report(
     );
     let _ = writeln!(
         s,
-        "Time per sample: the median of {} timed renders of the whole image at {} samples per pixel, the methods \
-         interleaved, each on one thread and timed by that thread's CPU time (the machine is shared, so wall time \
-         would count other processes), the allocator's work included. Equal-time relative MSE: the relative MSE \
-         at {} samples times the method's time per sample over the balance heuristic's, i.e. what the method \
-         reaches in the time the balance heuristic takes for {} samples per pixel (relative MSE ∝ 1/time, as \
-         the convergence chart shows). Factors > 1: the method's equal-time relative MSE is that many times smaller.\n",
+        "Time per sample: {} rounds of timed renders of the whole image at {} samples per pixel, every method once \
+         per round in a rotating order, each on one thread and timed by that thread's CPU time (the machine is \
+         shared, so wall time would count other processes), the allocator's work included. Time ratio: the \
+         median over the rounds of the method's time over the balance heuristic's in the same round (a slow \
+         spell of the machine cancels), with its quartiles. Equal-time relative MSE: the relative MSE at {} \
+         samples times the time ratio, i.e. what the method reaches in the time the balance heuristic takes \
+         for {} samples per pixel (relative MSE ∝ 1/time, as the convergence chart shows). Factors > 1: the \
+         method's equal-time relative MSE is that many times smaller than the other's.\n",
         plan.timing_repeats, plan.timing_samples, plan.samples, plan.samples
     );
     let _ = writeln!(
         s,
-        "| method | rel. MSE at {} spp | time per sample (ns), median [min, max] | equal-time rel. MSE | × vs balance | × vs best global α |",
+        "| method | rel. MSE at {} spp | time per sample (ns, median) | time ratio [quartiles] | equal-time rel. MSE | × vs balance | × vs best global α |",
         plan.samples
     );
-    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|");
     for (run, row) in runs.iter().zip(&rows) {
         let e = eq_time(row);
-        // Standard error of the equal-time figure: the time is a median,
-        // taken as exact; the seeds' spread scales with the figure.
-        let se = row.rel.1 * row.seconds / balance.seconds;
+        // Standard error of the equal-time figure: the time ratio is taken
+        // as exact (its quartiles are beside it); the seeds' spread scales
+        // with the figure.
+        let se = row.rel.1 * row.ratio;
         let _ = writeln!(
             s,
-            "| {} | {:.4e} ± {:.1e} | {:.0} [{:.0}, {:.0}] | {:.4e} ± {:.1e} | {:.2} | {:.2} |",
+            "| {} | {:.4e} ± {:.1e} | {:.0} | {:.3} [{:.3}, {:.3}] | {:.4e} ± {:.1e} | {:.2} | {:.2} |",
             run.method.label(),
             row.rel.0,
             row.rel.1,
             row.seconds * 1e9,
-            row.seconds_range.0 * 1e9,
-            row.seconds_range.1 * 1e9,
+            row.ratio,
+            row.ratio_quartiles.0,
+            row.ratio_quartiles.1,
             e,
             se,
             eq_time(balance) / e,
@@ -589,29 +607,40 @@ fn report(
         }
         let _ = writeln!(s);
     }
-    let tile_opt = runs.iter().position(|r| r.method == Method::TileOptimal);
-    if let Some(k) = tile_opt {
-        let _ = write!(s, "| × tile-optimal vs best global α, equal time |");
-        for (a, b) in runs[2].per_object.iter().zip(&runs[k].per_object) {
-            let ratio = mean_se(a).0 * rows[2].seconds / (mean_se(b).0 * rows[k].seconds);
-            let _ = write!(s, " {ratio:.2} |");
+    // Equal-time factors per object and the tiles won, of each per-tile
+    // method against each baseline (2: the best global α, 0: balance).
+    let mut wins_text = String::new();
+    for (k, run) in runs.iter().enumerate().filter(|(_, r)| r.method.is_adaptive()) {
+        for base in [0usize, 2] {
+            let _ = write!(
+                s,
+                "| × {} vs {}, equal time |",
+                run.method.name(),
+                runs[base].method.name()
+            );
+            for (a, b) in runs[base].per_object.iter().zip(&run.per_object) {
+                let ratio = mean_se(a).0 * rows[base].ratio / (mean_se(b).0 * rows[k].ratio);
+                let _ = write!(s, " {ratio:.2} |");
+            }
+            let _ = writeln!(s);
+            let with_surface: Vec<(f64, f64)> = runs[base]
+                .per_tile
+                .iter()
+                .zip(&run.per_tile)
+                .filter(|(a, _)| **a > 0.0)
+                .map(|(a, b)| (*a * rows[base].ratio, *b * rows[k].ratio))
+                .collect();
+            let wins = with_surface.iter().filter(|(a, b)| b < a).count();
+            let _ = writeln!(
+                wins_text,
+                "- {} has the smaller equal-time relative MSE than {} in {wins} of {} tiles with surfaces.",
+                run.method.name(),
+                runs[base].method.name(),
+                with_surface.len()
+            );
         }
-        let _ = writeln!(s);
-        let with_surface: Vec<(f64, f64)> = runs[2]
-            .per_tile
-            .iter()
-            .zip(&runs[k].per_tile)
-            .filter(|(a, _)| **a > 0.0)
-            .map(|(a, b)| (*a * rows[2].seconds, *b * rows[k].seconds))
-            .collect();
-        let wins = with_surface.iter().filter(|(a, b)| b < a).count();
-        let _ = writeln!(
-            s,
-            "\nAt equal time, tile-optimal has the smaller relative MSE in {wins} of {} tiles with surfaces \
-             (per tile, mean over seeds; `tiles.csv`).",
-            with_surface.len()
-        );
     }
+    let _ = writeln!(s, "\nPer tile (mean over seeds; `tiles.csv`):\n\n{wins_text}");
 
     // Mean α of the adaptive methods over tiles with surfaces.
     let _ = writeln!(s, "\n## Learned α (seed 0, mean and range over tiles with surfaces)\n");
@@ -743,6 +772,22 @@ fn pictures(
     output::grid(&out.join("renders-small.png"), frame, &renders, 4, 1)?;
     output::grid(&out.join("errors-small.png"), frame, &errors, 4, 1)?;
     output::grid(&out.join("alpha-small.png"), frame, &alphas, 5, 1)?;
+    // Small copies for the README (docs/render/): the reference, the two
+    // baselines every renderer has and the per-tile methods, at half size.
+    let pick = ["reference", "balance", "global-alpha", "tile-batch-meq"];
+    let chosen = |panels: &[Panel]| -> Vec<Panel> {
+        panels
+            .iter()
+            .filter(|p| {
+                pick.iter()
+                    .any(|n| p.caption.starts_with(n) || p.caption.starts_with("key"))
+            })
+            .map(|p| output::half(p, frame).0)
+            .collect()
+    };
+    let small = output::half(&renders[0], frame).1;
+    output::grid(&out.join("docs-renders.png"), small, &chosen(&renders), 4, 2)?;
+    output::grid(&out.join("docs-errors.png"), small, &chosen(&errors), 4, 2)?;
     let rows = rows(runs);
     let series: Vec<Series> = runs
         .iter()
@@ -758,7 +803,7 @@ fn pictures(
                     (spp as f64, m, if e.is_finite() { e } else { 0.0 })
                 })
                 .collect(),
-            seconds_per_sample: row.seconds,
+            seconds_per_sample: row.ratio * rows[0].seconds,
         })
         .collect();
     output::convergence_chart(&out.join("convergence.png"), &series, 1)?;

@@ -128,6 +128,36 @@ pub fn error_panel(caption: String, image: &[DVec3], reference: &[DVec3], estima
     }
 }
 
+/// A panel at half the resolution (each 2×2 block of pixels averaged), and
+/// the halved frame: for the small copies the README shows.
+pub fn half(panel: &Panel, frame: Frame) -> (Panel, Frame) {
+    let small = Frame {
+        width: frame.width / 2,
+        height: frame.height / 2,
+        tile: (frame.tile / 2).max(1),
+    };
+    let mut pixels = Vec::with_capacity(small.width * small.height);
+    for y in 0..small.height {
+        for x in 0..small.width {
+            let mut c = [0u32; 3];
+            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                let p = panel.pixels[(2 * y + dy) * frame.width + 2 * x + dx];
+                for k in 0..3 {
+                    c[k] += u32::from(p[k]);
+                }
+            }
+            pixels.push(c.map(|v| ((v + 2) / 4) as u8));
+        }
+    }
+    (
+        Panel {
+            caption: panel.caption.clone(),
+            pixels,
+        },
+        small,
+    )
+}
+
 /// Writes `panels` as a grid of `columns` panels, each `frame` scaled by
 /// `scale` under a caption, to the PNG file `path`.
 pub fn grid(path: &Path, frame: Frame, panels: &[Panel], columns: usize, scale: u32) -> Result<(), Box<dyn Error>> {
@@ -257,6 +287,8 @@ pub fn convergence_chart(path: &Path, series: &[Series], pixels: usize) -> Resul
                 .configure_mesh()
                 .x_desc(xlabel)
                 .y_desc("relative MSE")
+                .x_labels(8)
+                .x_label_formatter(&|v| format!("{v:.0}"))
                 .label_style((FONT, 13))
                 .y_label_formatter(&|v| format!("{v:.0e}"))
                 .draw()?;
@@ -278,7 +310,7 @@ pub fn convergence_chart(path: &Path, series: &[Series], pixels: usize) -> Resul
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font((FONT, 12))
-                .position(SeriesLabelPosition::LowerLeft)
+                .position(SeriesLabelPosition::UpperRight)
                 .draw()?;
         }
         root.present()?;
