@@ -56,7 +56,7 @@ const FULL: Plan = Plan {
     sky_width: 512,
     samples: 96,
     snapshots: &[6, 12, 24, 48, 96],
-    seeds: 4,
+    seeds: 8,
     reference_samples: 3 * 1024,
     search_samples: 24,
     search_steps: 10,

@@ -162,15 +162,18 @@ pub fn half(panel: &Panel, frame: Frame) -> (Panel, Frame) {
 /// `scale` under a caption, to the PNG file `path`.
 pub fn grid(path: &Path, frame: Frame, panels: &[Panel], columns: usize, scale: u32) -> Result<(), Box<dyn Error>> {
     register_font()?;
-    let caption = 11 * scale + 6;
     let (w, h) = (frame.width as u32 * scale, frame.height as u32 * scale);
+    // The caption's font: larger with the scale, but small enough for about
+    // 30 characters across a panel.
+    let font = (10 * scale + 1).min(w / 16);
+    let caption = font + 6;
     let rows = panels.len().div_ceil(columns) as u32;
     let size = (columns as u32 * (w + 4) + 4, rows * (h + caption + 4) + 4);
     let mut buffer = vec![0u8; size.0 as usize * size.1 as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut buffer, size).into_drawing_area();
         root.fill(&RGBColor(245, 245, 245))?;
-        let style = (FONT, 10.0 * scale as f64 + 1.0).into_font().color(&BLACK);
+        let style = (FONT, f64::from(font)).into_font().color(&BLACK);
         for (k, panel) in panels.iter().enumerate() {
             let x0 = 4 + (k % columns) as u32 * (w + 4);
             let y0 = 4 + (k / columns) as u32 * (h + caption + 4);
