@@ -13,6 +13,8 @@
 //! * [`render`]: the methods and the per-tile sampling loop.
 //! * [`Image`], [`render_image`], [`rel_mse`]: whole images and their error.
 
+#![deny(missing_docs)]
+
 pub mod output;
 pub mod render;
 pub mod scene;

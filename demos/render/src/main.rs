@@ -8,7 +8,7 @@
 //! What it does, in order:
 //!
 //! 1. the reference: the balance heuristic at 32 times the samples of the
-//!    comparison, a seed of its own, cached;
+//!    comparison (16 with `--quick`), a seed of its own, cached;
 //! 2. the best global `α`: every mixture of a grid on the simplex rendered
 //!    once on a seed of its own, the one of least relative MSE against the
 //!    reference kept (an oracle no renderer has: it favours the baseline);
