@@ -8,7 +8,8 @@
 //! over the `P` pixels compared, each pixel's `se_p` from the spread of its
 //! independent contributions. Seeds are fixed (the test is deterministic);
 //! 4 standard errors leave a false alarm rate of about 6·10⁻⁵ per
-//! comparison for a normal mean (28 comparisons here).
+//! comparison for a normal mean (7 methods, each on every tile with a
+//! surface and on the whole image: 49 comparisons at most).
 
 use render::render::{primaries, Frame, Method, Primary};
 use render::scene::{luminance, Scene};
