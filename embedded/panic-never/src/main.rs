@@ -127,6 +127,7 @@ mod api {
             )
         });
         keep(|| other.record(black_box(2), f(0.5), &pdfs()).ok());
+        keep(|| other.take_estimate());
         let mut batch = make(|| mis.plan_batch(black_box(64), black_box(2)));
         keep(|| mis.record_batch(&mut batch, technique, f(1.0), &pdfs()).ok());
         for rule in misalloc::Strategy::ALL {
@@ -219,15 +220,16 @@ mod api {
 }
 
 /// The other estimators: `ControlVariates` (as a state's estimator, in a
-/// batch and alone, and the regression) and `PrecisionWeighted`; each entry
-/// point called once, as in [`api::exercise`].
+/// batch and alone, and the regression) and `PrecisionWeighted`; and the
+/// forgetting memory (`Forgetting`, alone and with `ControlVariates`); each
+/// entry point called once, as in [`api::exercise`].
 #[cfg(any(feature = "f32", feature = "f64"))]
 mod estimators {
     use core::hint::black_box;
 
     use misalloc::{
-        fit_control_variates, Batch, CoMoments, Config, ControlVariates, Estimator, Float, Mixture, PrecisionWeighted,
-        SampleAllocator,
+        fit_control_variates, Batch, CoMoments, Config, ControlVariates, Estimator, Float, Forgetting, HalfLife,
+        Memory, Mixture, PrecisionWeighted, SampleAllocator,
     };
 
     use super::api::{f, pdfs};
@@ -303,6 +305,45 @@ mod estimators {
         let epochs = make(|| epochs.pushed(f(1.0)).unwrap_or_default());
         keep(|| (epochs.count(), epochs.open_epoch().count()));
         keep(|| Estimator::<3, F>::estimate(&epochs));
+
+        // The forgetting memory.
+        let Ok(half_life) = make(|| HalfLife::new(black_box(10_000))) else {
+            return;
+        };
+        keep(|| half_life.retention::<F>());
+        for rule in misalloc::Strategy::ALL {
+            let config = make(|| config.with_strategy(black_box(rule)));
+            let Ok(mut tracking) = make(|| SampleAllocator::with_memory(config, Forgetting::<3, F>::new(half_life)))
+            else {
+                return;
+            };
+            let fork = tracking.fork();
+            keep(|| tracking.record(technique, f(2.0), &pdfs()).ok());
+            keep(|| tracking.learn(black_box(0), f(1.5), &pdfs()).ok());
+            let mut batch = make(|| tracking.plan_batch(black_box(64), black_box(2)));
+            keep(|| tracking.record_batch(&mut batch, technique, f(1.0), &pdfs()).ok());
+            keep(|| tracking.merge(black_box(&fork)).ok());
+            keep(|| tracking.update());
+            keep(|| tracking.take_estimate());
+            keep(|| tracking.moments(black_box(1)));
+            keep(|| {
+                tracking
+                    .memory()
+                    .technique(black_box(1))
+                    .map(|t| (t.weight(), t.effective_samples(), t.moments()))
+            });
+        }
+        let Ok(mut both) = make(|| {
+            SampleAllocator::<3, F, ControlVariates<3, F>, Forgetting<3, F>>::with_estimator_and_memory(
+                config,
+                Forgetting::new(half_life),
+            )
+        }) else {
+            return;
+        };
+        keep(|| both.record(technique, f(2.0), &pdfs()).ok());
+        keep(|| both.update());
+        keep(|| both.take_estimate());
     }
 }
 
