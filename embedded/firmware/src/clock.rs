@@ -4,8 +4,11 @@
 //! mps2-an386) ticks once per 40 instructions. The ratio is not assumed: it is
 //! calibrated against a loop of a known instruction count.
 
+use core::fmt::Write;
+
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
+use cortex_m_semihosting::{debug, hio};
 
 /// The SysTick as a down-counting instruction clock.
 pub struct Clock {
@@ -61,4 +64,47 @@ impl Clock {
         let full = self.since(start);
         (f64::from(full) - f64::from(base)) * self.instructions_per_tick / f64::from(reps)
     }
+}
+
+/// A measuring firmware's body: takes the SysTick, calibrates it, prints the
+/// calibration line, runs `measure` on semihosting's stdout and exits, with
+/// success only if everything was written.
+pub fn run(measure: impl FnOnce(&mut hio::HostStream, &Clock) -> core::fmt::Result) -> ! {
+    let ok = match (cortex_m::Peripherals::take(), hio::hstdout()) {
+        (Some(p), Ok(mut out)) => {
+            let clock = Clock::new(p.SYST);
+            writeln!(
+                out,
+                "# calibration: {:.3} instructions per SysTick tick",
+                clock.instructions_per_tick
+            )
+            .is_ok()
+                && measure(&mut out, &clock).is_ok()
+        }
+        _ => false,
+    };
+    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+/// Runs `$measure::<_, N, F>(out, clock)` for N = 1, 2, 3, 4, 8, 16 in `f32`,
+/// then in `f64`, stopping at the first error.
+#[macro_export]
+macro_rules! for_each_size {
+    ($measure:ident, $out:expr, $clock:expr) => {{
+        $measure::<_, 1, f32>($out, $clock)?;
+        $measure::<_, 2, f32>($out, $clock)?;
+        $measure::<_, 3, f32>($out, $clock)?;
+        $measure::<_, 4, f32>($out, $clock)?;
+        $measure::<_, 8, f32>($out, $clock)?;
+        $measure::<_, 16, f32>($out, $clock)?;
+        $measure::<_, 1, f64>($out, $clock)?;
+        $measure::<_, 2, f64>($out, $clock)?;
+        $measure::<_, 3, f64>($out, $clock)?;
+        $measure::<_, 4, f64>($out, $clock)?;
+        $measure::<_, 8, f64>($out, $clock)?;
+        $measure::<_, 16, f64>($out, $clock)
+    }};
 }

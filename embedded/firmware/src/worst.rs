@@ -183,32 +183,17 @@ pub fn unreachable_state<T>() -> T {
     }
 }
 
-/// The firmware's body: calibrates the clock, prints the header, runs
-/// `measure_all` and exits (success only if everything was written).
+/// The firmware's body ([`crate::clock::run`]): the calibration and
+/// precision lines, `measure_all`, and `# done`.
 pub fn run(measure_all: fn(&mut hio::HostStream, &Clock) -> core::fmt::Result) -> ! {
-    let ok = match (cortex_m::Peripherals::take(), hio::hstdout()) {
-        (Some(p), Ok(mut out)) => {
-            let clock = Clock::new(p.SYST);
-            writeln!(
-                out,
-                "# calibration: {:.3} instructions per SysTick tick",
-                clock.instructions_per_tick
-            )
-            .is_ok()
-                && writeln!(
-                    out,
-                    "# precision: exact at {REPS} repetitions; within {} instructions above {COSTLY} (at {COSTLY_REPS})",
-                    // Two ticks over the repetitions, and the rounding.
-                    80_u32.div_ceil(COSTLY_REPS)
-                )
-                .is_ok()
-                && measure_all(&mut out, &clock).is_ok()
-                && writeln!(out, "# done").is_ok()
-        }
-        _ => false,
-    };
-    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
-    loop {
-        cortex_m::asm::wfi();
-    }
+    crate::clock::run(|out, clock| {
+        writeln!(
+            out,
+            "# precision: exact at {REPS} repetitions; within {} instructions above {COSTLY} (at {COSTLY_REPS})",
+            // Two ticks over the repetitions, and the rounding.
+            80_u32.div_ceil(COSTLY_REPS)
+        )?;
+        measure_all(out, clock)?;
+        writeln!(out, "# done")
+    })
 }

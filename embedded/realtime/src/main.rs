@@ -52,6 +52,9 @@ use heapless::spsc::{Producer, Queue};
 use misalloc_support::realtime::{After, Published, Recorder, Run, Sample, Sampler, Tick, RUNS, SEED};
 use misalloc_support::scenario::Real;
 
+// The panic handler: print the message over semihosting, exit with a failure code.
+use firmware as _;
+
 /// The queue's slots; a `heapless::spsc::Queue` of `SLOTS` holds `SLOTS − 1`.
 const SLOTS: usize = 16;
 
@@ -330,17 +333,6 @@ fn main() -> ! {
         _ => false,
     };
     debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo) -> ! {
-    if let Ok(mut out) = hio::hstderr() {
-        let _ = writeln!(out, "panic: {info}");
-    }
-    debug::exit(debug::EXIT_FAILURE);
     loop {
         cortex_m::asm::wfi();
     }

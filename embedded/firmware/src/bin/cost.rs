@@ -15,7 +15,6 @@ use core::fmt::Write;
 use core::hint::black_box;
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hio};
 use firmware::clock::Clock;
 use firmware::cost::{pool, POOL, REPS, UPDATE_REPS};
 use misalloc::{Config, Rule, SampleAllocator};
@@ -117,22 +116,8 @@ fn measure<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
 
 #[entry]
 fn main() -> ! {
-    let ok = match (cortex_m::Peripherals::take(), hio::hstdout()) {
-        (Some(p), Ok(mut out)) => {
-            let clock = Clock::new(p.SYST);
-            writeln!(
-                out,
-                "# calibration: {:.3} instructions per SysTick tick",
-                clock.instructions_per_tick
-            )
-            .is_ok()
-                && measure::<_, f32>(&mut out, &clock).is_ok()
-                && measure::<_, f64>(&mut out, &clock).is_ok()
-        }
-        _ => false,
-    };
-    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
-    loop {
-        cortex_m::asm::wfi();
-    }
+    firmware::clock::run(|out, clock| {
+        measure::<_, f32>(out, clock)?;
+        measure::<_, f64>(out, clock)
+    })
 }

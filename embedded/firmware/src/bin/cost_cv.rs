@@ -17,10 +17,9 @@ use core::fmt::Write;
 use core::hint::black_box;
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hio};
 use firmware::clock::Clock;
 use firmware::cost::{pool, Sample, POOL, REPS, UPDATE_REPS};
-use misalloc::{Config, ControlVariates, Forgetting, HalfLife, Rule, SampleAllocator, Strategy};
+use misalloc::{Config, ControlVariates, Estimator, Forgetting, HalfLife, Memory, Rule, SampleAllocator, Strategy};
 use misalloc_support::scenario::{Real, COSTS};
 
 /// `cost`'s configuration: SPEC's costs, floor 0.01.
@@ -67,19 +66,7 @@ fn measure<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fmt::Result {
         if strategy == Strategy::Optimal {
             // As in `cost`: a fresh copy of the warmed state per repetition,
             // the copy made in the baseline too.
-            let update = clock.per_op(
-                UPDATE_REPS,
-                |_| {
-                    let mut copy = black_box(warm.clone());
-                    black_box(copy.update());
-                    black_box(&copy);
-                },
-                |_| {
-                    let copy = black_box(warm.clone());
-                    black_box(copy.is_frozen());
-                    black_box(&copy);
-                },
-            );
+            let update = update_instructions(clock, &warm);
             writeln!(out, "{} update cv {:?}: {:.0} instructions", F::NAME, strategy, update)?;
         } else {
             let estimate = clock.per_op(
@@ -132,19 +119,7 @@ fn measure_forgetting<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fm
             strategy,
             record
         )?;
-        let update = clock.per_op(
-            UPDATE_REPS,
-            |_| {
-                let mut copy = black_box(warm.clone());
-                black_box(copy.update());
-                black_box(&copy);
-            },
-            |_| {
-                let copy = black_box(warm.clone());
-                black_box(copy.is_frozen());
-                black_box(&copy);
-            },
-        );
+        let update = update_instructions(clock, &warm);
         writeln!(
             out,
             "{} update forgetting {:?}: {:.0} instructions",
@@ -156,26 +131,33 @@ fn measure_forgetting<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fm
     Ok(())
 }
 
+/// Instructions of `update` on a fresh copy of `warm` (as in `cost`: the
+/// copy is made in the baseline too).
+fn update_instructions<F: Real, E: Estimator<3, F>, M: Memory<3, F>>(
+    clock: &Clock,
+    warm: &SampleAllocator<3, F, E, M>,
+) -> f64 {
+    clock.per_op(
+        UPDATE_REPS,
+        |_| {
+            let mut copy = black_box(warm.clone());
+            black_box(copy.update());
+            black_box(&copy);
+        },
+        |_| {
+            let copy = black_box(warm.clone());
+            black_box(copy.is_frozen());
+            black_box(&copy);
+        },
+    )
+}
+
 #[entry]
 fn main() -> ! {
-    let ok = match (cortex_m::Peripherals::take(), hio::hstdout()) {
-        (Some(p), Ok(mut out)) => {
-            let clock = Clock::new(p.SYST);
-            writeln!(
-                out,
-                "# calibration: {:.3} instructions per SysTick tick",
-                clock.instructions_per_tick
-            )
-            .is_ok()
-                && measure::<_, f32>(&mut out, &clock).is_ok()
-                && measure::<_, f64>(&mut out, &clock).is_ok()
-                && measure_forgetting::<_, f32>(&mut out, &clock).is_ok()
-                && measure_forgetting::<_, f64>(&mut out, &clock).is_ok()
-        }
-        _ => false,
-    };
-    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
-    loop {
-        cortex_m::asm::wfi();
-    }
+    firmware::clock::run(|out, clock| {
+        measure::<_, f32>(out, clock)?;
+        measure::<_, f64>(out, clock)?;
+        measure_forgetting::<_, f32>(out, clock)?;
+        measure_forgetting::<_, f64>(out, clock)
+    })
 }

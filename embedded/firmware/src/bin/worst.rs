@@ -542,18 +542,7 @@ impl Write for Label {
 }
 
 fn measure_all<W: Write>(out: &mut W, clock: &Clock) -> core::fmt::Result {
-    measure::<W, 1, f32>(out, clock)?;
-    measure::<W, 2, f32>(out, clock)?;
-    measure::<W, 3, f32>(out, clock)?;
-    measure::<W, 4, f32>(out, clock)?;
-    measure::<W, 8, f32>(out, clock)?;
-    measure::<W, 16, f32>(out, clock)?;
-    measure::<W, 1, f64>(out, clock)?;
-    measure::<W, 2, f64>(out, clock)?;
-    measure::<W, 3, f64>(out, clock)?;
-    measure::<W, 4, f64>(out, clock)?;
-    measure::<W, 8, f64>(out, clock)?;
-    measure::<W, 16, f64>(out, clock)
+    firmware::for_each_size!(measure, out, clock)
 }
 
 #[entry]
