@@ -91,7 +91,9 @@ impl<F: Float> DecayingAccumulator<F> {
     }
 
     /// The samples of this technique since the start, forgotten or not
-    /// (saturating at the count type's maximum: `u32::MAX` for `f32`).
+    /// (saturating at the count type's maximum: `u32::MAX` for `f32`; a
+    /// merge saturates too). The weight is at most the count until it
+    /// saturates.
     pub fn count(&self) -> u64 {
         self.count.into()
     }
@@ -103,7 +105,8 @@ impl<F: Float> DecayingAccumulator<F> {
     }
 
     /// The effective sample count `W² / W₂` (Kish): the number of equally
-    /// weighted samples whose mean would have the same variance. 0 when empty.
+    /// weighted samples whose mean would have the same variance, between the
+    /// weight and the count. 0 when empty.
     pub fn effective_samples(&self) -> F {
         if self.square_weight > F::ZERO {
             self.weight * (self.weight / self.square_weight)
@@ -145,7 +148,17 @@ impl<F: Float> DecayingAccumulator<F> {
 
     /// Every weight multiplied by `retention` (and the squared weights by
     /// `retention_squared`): one sample of another technique went by.
+    ///
+    /// Once the weight would fall below `ε` (the old samples then weigh less
+    /// than rounding against one new sample) it stops decaying: a uniform
+    /// decay changes none of the moments, so a technique no longer drawn
+    /// keeps those of its last samples instead of losing them to underflow
+    /// (which would leave `update` warming up for good), and its squared
+    /// weights stay normal numbers.
     fn decayed(&self, retention: F, retention_squared: F) -> Self {
+        if self.weight * retention < F::MACHINE_EPSILON {
+            return *self;
+        }
         DecayingAccumulator {
             weight: self.weight * retention,
             square_weight: self.square_weight * retention_squared,
@@ -176,11 +189,7 @@ impl<F: Float> DecayingAccumulator<F> {
     /// over the same stretch of time (a fork and its parent): weights add, and
     /// means and deviations combine by Chan's formula with the weights as counts.
     fn merged(&self, other: &Self) -> Result<Self, Error> {
-        let count = F::Count::try_from(self.count().saturating_add(other.count())).unwrap_or(if self.count() > 0 {
-            self.count
-        } else {
-            other.count
-        });
+        let count = saturating_count::<F>(self.count().saturating_add(other.count()));
         if other.weight <= F::ZERO {
             return Ok(DecayingAccumulator { count, ..*self });
         }
@@ -216,6 +225,14 @@ impl<F: Float> DecayingAccumulator<F> {
 fn saturating_increment<F: Float>(count: F::Count) -> F::Count {
     let n: u64 = count.into();
     F::Count::try_from(n.saturating_add(1)).unwrap_or(count)
+}
+
+/// `n` in the count type, or its maximum: `u32::MAX` for `f32` (whose count
+/// is a `u32`; `f64`'s `u64` holds every `n`).
+fn saturating_count<F: Float>(n: u64) -> F::Count {
+    F::Count::try_from(n)
+        .or_else(|_| F::Count::try_from(u64::from(u32::MAX)))
+        .unwrap_or(F::NO_COUNT)
 }
 
 /// One weighted Welford step: a value `x` of weight 1 joins values of total
@@ -344,8 +361,8 @@ impl<const N: usize, F: Float> Remember<N, F> for Forgetting<N, F> {
 
     fn remembered(&self) -> u64 {
         let weight = self.techniques.iter().fold(F::ZERO, |s, t| s + t.weight);
-        // Non-negative and finite; `to_u32` saturates, and the weight is at
-        // most N/(1 − λ) samples.
+        // Non-negative and finite; `to_u32` saturates (the weight is at most
+        // N/(1 − λ) samples per stream merged in).
         u64::from(weight.floor().to_u32())
     }
 
@@ -355,5 +372,63 @@ impl<const N: usize, F: Float> Remember<N, F> for Forgetting<N, F> {
             *t = t.merged(o)?;
         }
         Ok(Forgetting { techniques, ..*self })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::{Forgetting, HalfLife};
+    use crate::{Config, Float, Rule, SampleAllocator, Update, Warmup};
+
+    /// A technique no longer drawn keeps the moments of its last samples,
+    /// however long the others are sampled: its weight stops decaying below
+    /// `ε`, its squared weights stay normal, and `update` goes on.
+    fn a_forgotten_technique_keeps_its_moments<F: Float>() {
+        let config = Config::<2, F>::new(Rule::InverseVariance)
+            .with_floor(F::ZERO)
+            .with_warmup(Warmup::new(2).unwrap());
+        let mut mis = SampleAllocator::with_memory(config, Forgetting::new(HalfLife::new(1).unwrap())).unwrap();
+        let one = [F::ONE; 2];
+        for k in 0..4 {
+            mis.learn(0, F::ONE, &one).unwrap();
+            mis.learn(1, F::from_u32(k), &one).unwrap();
+        }
+        let last = mis.moments(1).unwrap();
+        for n in 0..3000 {
+            mis.learn(0, F::ONE + F::from_u32(n % 2), &one).unwrap();
+            let t = mis.technique(1).unwrap();
+            assert!(t.weight() >= F::MACHINE_EPSILON * F::from_f64(0.5));
+            assert!(t.effective_samples() >= t.weight());
+            assert_eq!(mis.moments(1), Some(last), "after {n}");
+        }
+        assert_eq!(mis.update(), Update::Updated);
+    }
+
+    #[test]
+    fn a_forgotten_technique_keeps_its_moments_f64() {
+        a_forgotten_technique_keeps_its_moments::<f64>();
+    }
+
+    #[test]
+    fn a_forgotten_technique_keeps_its_moments_f32() {
+        a_forgotten_technique_keeps_its_moments::<f32>();
+    }
+
+    /// A merge at the count limit saturates the count.
+    #[test]
+    fn merged_counts_saturate() {
+        let mut mis = SampleAllocator::with_memory(
+            Config::<1, f32>::new(Rule::MEq),
+            Forgetting::new(HalfLife::new(u64::MAX).unwrap()),
+        )
+        .unwrap();
+        mis.learn(0, 1.0, &[1.0]).unwrap();
+        mis.learn(0, 2.0, &[1.0]).unwrap();
+        for _ in 0..40 {
+            let copy = mis.clone();
+            mis.merge(&copy).unwrap();
+        }
+        assert_eq!(mis.samples(), [u64::from(u32::MAX)]);
     }
 }
