@@ -361,9 +361,10 @@ impl<const N: usize, F: Float> Remember<N, F> for Forgetting<N, F> {
 
     fn remembered(&self) -> u64 {
         let weight = self.techniques.iter().fold(F::ZERO, |s, t| s + t.weight);
-        // Non-negative and finite; `to_u32` saturates (the weight is at most
-        // N/(1 − λ) samples per stream merged in).
-        u64::from(weight.floor().to_u32())
+        // Non-negative and finite (at most N/(1 − λ) samples per stream
+        // merged in); `as` saturates, so a total beyond `u64::MAX` is the
+        // maximum, as `Cumulative`'s saturating sum of the counts.
+        weight.floor().into_f64() as u64
     }
 
     fn merged(&self, other: &Self) -> Result<Self, Error> {
