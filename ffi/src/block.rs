@@ -214,11 +214,18 @@ pub unsafe fn put<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(block: *mu
 /// # Safety
 ///
 /// As [`state_mut`].
-pub unsafe fn release<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(block: *mut u8) -> Result<(), misalloc_status> {
+pub unsafe fn release<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
+    block: *mut u8,
+) -> Result<(), misalloc_status> {
     // SAFETY: forwarded contract.
     unsafe { tag_of::<N, F, E>(block)? };
     // SAFETY: checked above: not null, aligned, a live block of this kind. The
     // state needs no drop (`fits`).
-    unsafe { ptr::write_volatile(ptr::addr_of_mut!((*block.cast::<Slot<SampleAllocator<N, F, E>>>()).tag.live), RELEASED) };
+    unsafe {
+        ptr::write_volatile(
+            ptr::addr_of_mut!((*block.cast::<Slot<SampleAllocator<N, F, E>>>()).tag.live),
+            RELEASED,
+        )
+    };
     Ok(())
 }

@@ -204,7 +204,13 @@ pub fn status_of(error: misalloc::Error) -> misalloc_status {
 /// for a value that is no code. Never null; the string must not be freed.
 #[no_mangle]
 pub extern "C" fn misalloc_status_name(status: misalloc_status) -> *const c_char {
-    let name: &'static core::ffi::CStr = match status {
+    status_name(status).as_ptr()
+}
+
+/// The name of a status code, as [`misalloc_status_name`] gives it to C.
+#[must_use]
+pub fn status_name(status: misalloc_status) -> &'static core::ffi::CStr {
+    match status {
         MISALLOC_OK => c"MISALLOC_OK",
         MISALLOC_ERROR_TECHNIQUE_OUT_OF_RANGE => c"MISALLOC_ERROR_TECHNIQUE_OUT_OF_RANGE",
         MISALLOC_ERROR_NON_FINITE_VALUE => c"MISALLOC_ERROR_NON_FINITE_VALUE",
@@ -236,8 +242,7 @@ pub extern "C" fn misalloc_status_name(status: misalloc_status) -> *const c_char
         MISALLOC_ERROR_INVALID_STRATEGY => c"MISALLOC_ERROR_INVALID_STRATEGY",
         MISALLOC_ERROR_NO_ESTIMATE => c"MISALLOC_ERROR_NO_ESTIMATE",
         _ => c"MISALLOC_UNKNOWN_STATUS",
-    };
-    name.as_ptr()
+    }
 }
 
 /// A strategy code of a configuration: one of `MISALLOC_STRATEGY_*`, the

@@ -122,7 +122,10 @@ fn rust_config<const N: usize, F: FfiFloat>(c: &CConfig<N, F>) -> Result<Config<
 /// # Safety
 ///
 /// `config`, if not null, is writable.
-pub unsafe fn config_default<const N: usize, F: FfiFloat>(strategy: u32, config: *mut CConfig<N, F>) -> misalloc_status {
+pub unsafe fn config_default<const N: usize, F: FfiFloat>(
+    strategy: u32,
+    config: *mut CConfig<N, F>,
+) -> misalloc_status {
     code((|| {
         out(config)?;
         let s = usize::try_from(strategy)
@@ -376,7 +379,10 @@ pub unsafe fn fork<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
 /// # Safety
 ///
 /// `block` a block or null; `alpha` `N` writable values or null.
-pub unsafe fn alpha<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(block: *const u8, alpha: *mut F) -> misalloc_status {
+pub unsafe fn alpha<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
+    block: *const u8,
+    alpha: *mut F,
+) -> misalloc_status {
     code((|| {
         out(alpha)?;
         // SAFETY: forwarded contract.
