@@ -300,6 +300,32 @@ pub unsafe extern "C" fn misalloc_state2_f64_samples(state: *const misalloc_stat
     unsafe { ops::samples::<2, f64, RunningMoments<f64>>(state.cast(), samples) }
 }
 
+/// The functions of `misalloc_state2_f64` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_state2_f64_functions() -> crate::testing::Functions<misalloc_state2_f64, misalloc_config2_f64, f64, misalloc_estimate_f64> {
+    crate::testing::Functions {
+        n: 2,
+        size: MISALLOC_STATE2_F64_SIZE,
+        config_default: misalloc_config2_f64_default,
+        init: misalloc_state2_f64_init,
+        release: misalloc_state2_f64_release,
+        record: misalloc_state2_f64_record,
+        learn: misalloc_state2_f64_learn,
+        update: misalloc_state2_f64_update,
+        select: misalloc_state2_f64_select,
+        select_u64: misalloc_state2_f64_select_u64,
+        sample_budget: misalloc_state2_f64_sample_budget,
+        cost_budget: misalloc_state2_f64_cost_budget,
+        estimate: misalloc_state2_f64_estimate,
+        take_estimate: misalloc_state2_f64_take_estimate,
+        merge: misalloc_state2_f64_merge,
+        fork: misalloc_state2_f64_fork,
+        alpha: misalloc_state2_f64_alpha,
+        samples: misalloc_state2_f64_samples,
+    }
+}
+
 /// The size in bytes of a `misalloc_cv_state2_f64` block.
 pub const MISALLOC_CV_STATE2_F64_SIZE: usize = 256;
 
@@ -552,6 +578,32 @@ pub unsafe extern "C" fn misalloc_cv_state2_f64_alpha(state: *const misalloc_cv_
 pub unsafe extern "C" fn misalloc_cv_state2_f64_samples(state: *const misalloc_cv_state2_f64, samples: *mut u64) -> misalloc_status {
     // SAFETY: forwarded.
     unsafe { ops::samples::<2, f64, ControlVariates<2, f64>>(state.cast(), samples) }
+}
+
+/// The functions of `misalloc_cv_state2_f64` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_cv_state2_f64_functions() -> crate::testing::Functions<misalloc_cv_state2_f64, misalloc_config2_f64, f64, misalloc_estimate_f64> {
+    crate::testing::Functions {
+        n: 2,
+        size: MISALLOC_CV_STATE2_F64_SIZE,
+        config_default: misalloc_config2_f64_default,
+        init: misalloc_cv_state2_f64_init,
+        release: misalloc_cv_state2_f64_release,
+        record: misalloc_cv_state2_f64_record,
+        learn: misalloc_cv_state2_f64_learn,
+        update: misalloc_cv_state2_f64_update,
+        select: misalloc_cv_state2_f64_select,
+        select_u64: misalloc_cv_state2_f64_select_u64,
+        sample_budget: misalloc_cv_state2_f64_sample_budget,
+        cost_budget: misalloc_cv_state2_f64_cost_budget,
+        estimate: misalloc_cv_state2_f64_estimate,
+        take_estimate: misalloc_cv_state2_f64_take_estimate,
+        merge: misalloc_cv_state2_f64_merge,
+        fork: misalloc_cv_state2_f64_fork,
+        alpha: misalloc_cv_state2_f64_alpha,
+        samples: misalloc_cv_state2_f64_samples,
+    }
 }
 
 /// The configuration of a state of 3 techniques in `double` (`misalloc::Config<3, f64>`):
@@ -844,6 +896,32 @@ pub unsafe extern "C" fn misalloc_state3_f64_samples(state: *const misalloc_stat
     unsafe { ops::samples::<3, f64, RunningMoments<f64>>(state.cast(), samples) }
 }
 
+/// The functions of `misalloc_state3_f64` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_state3_f64_functions() -> crate::testing::Functions<misalloc_state3_f64, misalloc_config3_f64, f64, misalloc_estimate_f64> {
+    crate::testing::Functions {
+        n: 3,
+        size: MISALLOC_STATE3_F64_SIZE,
+        config_default: misalloc_config3_f64_default,
+        init: misalloc_state3_f64_init,
+        release: misalloc_state3_f64_release,
+        record: misalloc_state3_f64_record,
+        learn: misalloc_state3_f64_learn,
+        update: misalloc_state3_f64_update,
+        select: misalloc_state3_f64_select,
+        select_u64: misalloc_state3_f64_select_u64,
+        sample_budget: misalloc_state3_f64_sample_budget,
+        cost_budget: misalloc_state3_f64_cost_budget,
+        estimate: misalloc_state3_f64_estimate,
+        take_estimate: misalloc_state3_f64_take_estimate,
+        merge: misalloc_state3_f64_merge,
+        fork: misalloc_state3_f64_fork,
+        alpha: misalloc_state3_f64_alpha,
+        samples: misalloc_state3_f64_samples,
+    }
+}
+
 /// The size in bytes of a `misalloc_cv_state3_f64` block.
 pub const MISALLOC_CV_STATE3_F64_SIZE: usize = 384;
 
@@ -1096,6 +1174,32 @@ pub unsafe extern "C" fn misalloc_cv_state3_f64_alpha(state: *const misalloc_cv_
 pub unsafe extern "C" fn misalloc_cv_state3_f64_samples(state: *const misalloc_cv_state3_f64, samples: *mut u64) -> misalloc_status {
     // SAFETY: forwarded.
     unsafe { ops::samples::<3, f64, ControlVariates<3, f64>>(state.cast(), samples) }
+}
+
+/// The functions of `misalloc_cv_state3_f64` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_cv_state3_f64_functions() -> crate::testing::Functions<misalloc_cv_state3_f64, misalloc_config3_f64, f64, misalloc_estimate_f64> {
+    crate::testing::Functions {
+        n: 3,
+        size: MISALLOC_CV_STATE3_F64_SIZE,
+        config_default: misalloc_config3_f64_default,
+        init: misalloc_cv_state3_f64_init,
+        release: misalloc_cv_state3_f64_release,
+        record: misalloc_cv_state3_f64_record,
+        learn: misalloc_cv_state3_f64_learn,
+        update: misalloc_cv_state3_f64_update,
+        select: misalloc_cv_state3_f64_select,
+        select_u64: misalloc_cv_state3_f64_select_u64,
+        sample_budget: misalloc_cv_state3_f64_sample_budget,
+        cost_budget: misalloc_cv_state3_f64_cost_budget,
+        estimate: misalloc_cv_state3_f64_estimate,
+        take_estimate: misalloc_cv_state3_f64_take_estimate,
+        merge: misalloc_cv_state3_f64_merge,
+        fork: misalloc_cv_state3_f64_fork,
+        alpha: misalloc_cv_state3_f64_alpha,
+        samples: misalloc_cv_state3_f64_samples,
+    }
 }
 
 /// The configuration of a state of 4 techniques in `double` (`misalloc::Config<4, f64>`):
@@ -1388,6 +1492,32 @@ pub unsafe extern "C" fn misalloc_state4_f64_samples(state: *const misalloc_stat
     unsafe { ops::samples::<4, f64, RunningMoments<f64>>(state.cast(), samples) }
 }
 
+/// The functions of `misalloc_state4_f64` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_state4_f64_functions() -> crate::testing::Functions<misalloc_state4_f64, misalloc_config4_f64, f64, misalloc_estimate_f64> {
+    crate::testing::Functions {
+        n: 4,
+        size: MISALLOC_STATE4_F64_SIZE,
+        config_default: misalloc_config4_f64_default,
+        init: misalloc_state4_f64_init,
+        release: misalloc_state4_f64_release,
+        record: misalloc_state4_f64_record,
+        learn: misalloc_state4_f64_learn,
+        update: misalloc_state4_f64_update,
+        select: misalloc_state4_f64_select,
+        select_u64: misalloc_state4_f64_select_u64,
+        sample_budget: misalloc_state4_f64_sample_budget,
+        cost_budget: misalloc_state4_f64_cost_budget,
+        estimate: misalloc_state4_f64_estimate,
+        take_estimate: misalloc_state4_f64_take_estimate,
+        merge: misalloc_state4_f64_merge,
+        fork: misalloc_state4_f64_fork,
+        alpha: misalloc_state4_f64_alpha,
+        samples: misalloc_state4_f64_samples,
+    }
+}
+
 /// The size in bytes of a `misalloc_cv_state4_f64` block.
 pub const MISALLOC_CV_STATE4_F64_SIZE: usize = 512;
 
@@ -1640,6 +1770,32 @@ pub unsafe extern "C" fn misalloc_cv_state4_f64_alpha(state: *const misalloc_cv_
 pub unsafe extern "C" fn misalloc_cv_state4_f64_samples(state: *const misalloc_cv_state4_f64, samples: *mut u64) -> misalloc_status {
     // SAFETY: forwarded.
     unsafe { ops::samples::<4, f64, ControlVariates<4, f64>>(state.cast(), samples) }
+}
+
+/// The functions of `misalloc_cv_state4_f64` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_cv_state4_f64_functions() -> crate::testing::Functions<misalloc_cv_state4_f64, misalloc_config4_f64, f64, misalloc_estimate_f64> {
+    crate::testing::Functions {
+        n: 4,
+        size: MISALLOC_CV_STATE4_F64_SIZE,
+        config_default: misalloc_config4_f64_default,
+        init: misalloc_cv_state4_f64_init,
+        release: misalloc_cv_state4_f64_release,
+        record: misalloc_cv_state4_f64_record,
+        learn: misalloc_cv_state4_f64_learn,
+        update: misalloc_cv_state4_f64_update,
+        select: misalloc_cv_state4_f64_select,
+        select_u64: misalloc_cv_state4_f64_select_u64,
+        sample_budget: misalloc_cv_state4_f64_sample_budget,
+        cost_budget: misalloc_cv_state4_f64_cost_budget,
+        estimate: misalloc_cv_state4_f64_estimate,
+        take_estimate: misalloc_cv_state4_f64_take_estimate,
+        merge: misalloc_cv_state4_f64_merge,
+        fork: misalloc_cv_state4_f64_fork,
+        alpha: misalloc_cv_state4_f64_alpha,
+        samples: misalloc_cv_state4_f64_samples,
+    }
 }
 
 /// The configuration of a state of 8 techniques in `double` (`misalloc::Config<8, f64>`):
@@ -1932,6 +2088,32 @@ pub unsafe extern "C" fn misalloc_state8_f64_samples(state: *const misalloc_stat
     unsafe { ops::samples::<8, f64, RunningMoments<f64>>(state.cast(), samples) }
 }
 
+/// The functions of `misalloc_state8_f64` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_state8_f64_functions() -> crate::testing::Functions<misalloc_state8_f64, misalloc_config8_f64, f64, misalloc_estimate_f64> {
+    crate::testing::Functions {
+        n: 8,
+        size: MISALLOC_STATE8_F64_SIZE,
+        config_default: misalloc_config8_f64_default,
+        init: misalloc_state8_f64_init,
+        release: misalloc_state8_f64_release,
+        record: misalloc_state8_f64_record,
+        learn: misalloc_state8_f64_learn,
+        update: misalloc_state8_f64_update,
+        select: misalloc_state8_f64_select,
+        select_u64: misalloc_state8_f64_select_u64,
+        sample_budget: misalloc_state8_f64_sample_budget,
+        cost_budget: misalloc_state8_f64_cost_budget,
+        estimate: misalloc_state8_f64_estimate,
+        take_estimate: misalloc_state8_f64_take_estimate,
+        merge: misalloc_state8_f64_merge,
+        fork: misalloc_state8_f64_fork,
+        alpha: misalloc_state8_f64_alpha,
+        samples: misalloc_state8_f64_samples,
+    }
+}
+
 /// The size in bytes of a `misalloc_cv_state8_f64` block.
 pub const MISALLOC_CV_STATE8_F64_SIZE: usize = 1216;
 
@@ -2184,6 +2366,32 @@ pub unsafe extern "C" fn misalloc_cv_state8_f64_alpha(state: *const misalloc_cv_
 pub unsafe extern "C" fn misalloc_cv_state8_f64_samples(state: *const misalloc_cv_state8_f64, samples: *mut u64) -> misalloc_status {
     // SAFETY: forwarded.
     unsafe { ops::samples::<8, f64, ControlVariates<8, f64>>(state.cast(), samples) }
+}
+
+/// The functions of `misalloc_cv_state8_f64` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_cv_state8_f64_functions() -> crate::testing::Functions<misalloc_cv_state8_f64, misalloc_config8_f64, f64, misalloc_estimate_f64> {
+    crate::testing::Functions {
+        n: 8,
+        size: MISALLOC_CV_STATE8_F64_SIZE,
+        config_default: misalloc_config8_f64_default,
+        init: misalloc_cv_state8_f64_init,
+        release: misalloc_cv_state8_f64_release,
+        record: misalloc_cv_state8_f64_record,
+        learn: misalloc_cv_state8_f64_learn,
+        update: misalloc_cv_state8_f64_update,
+        select: misalloc_cv_state8_f64_select,
+        select_u64: misalloc_cv_state8_f64_select_u64,
+        sample_budget: misalloc_cv_state8_f64_sample_budget,
+        cost_budget: misalloc_cv_state8_f64_cost_budget,
+        estimate: misalloc_cv_state8_f64_estimate,
+        take_estimate: misalloc_cv_state8_f64_take_estimate,
+        merge: misalloc_cv_state8_f64_merge,
+        fork: misalloc_cv_state8_f64_fork,
+        alpha: misalloc_cv_state8_f64_alpha,
+        samples: misalloc_cv_state8_f64_samples,
+    }
 }
 
 /// The configuration of a state of 2 techniques in `float` (`misalloc::Config<2, f32>`):
@@ -2476,6 +2684,32 @@ pub unsafe extern "C" fn misalloc_state2_f32_samples(state: *const misalloc_stat
     unsafe { ops::samples::<2, f32, RunningMoments<f32>>(state.cast(), samples) }
 }
 
+/// The functions of `misalloc_state2_f32` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_state2_f32_functions() -> crate::testing::Functions<misalloc_state2_f32, misalloc_config2_f32, f32, misalloc_estimate_f32> {
+    crate::testing::Functions {
+        n: 2,
+        size: MISALLOC_STATE2_F32_SIZE,
+        config_default: misalloc_config2_f32_default,
+        init: misalloc_state2_f32_init,
+        release: misalloc_state2_f32_release,
+        record: misalloc_state2_f32_record,
+        learn: misalloc_state2_f32_learn,
+        update: misalloc_state2_f32_update,
+        select: misalloc_state2_f32_select,
+        select_u64: misalloc_state2_f32_select_u64,
+        sample_budget: misalloc_state2_f32_sample_budget,
+        cost_budget: misalloc_state2_f32_cost_budget,
+        estimate: misalloc_state2_f32_estimate,
+        take_estimate: misalloc_state2_f32_take_estimate,
+        merge: misalloc_state2_f32_merge,
+        fork: misalloc_state2_f32_fork,
+        alpha: misalloc_state2_f32_alpha,
+        samples: misalloc_state2_f32_samples,
+    }
+}
+
 /// The size in bytes of a `misalloc_cv_state2_f32` block.
 pub const MISALLOC_CV_STATE2_F32_SIZE: usize = 144;
 
@@ -2728,6 +2962,32 @@ pub unsafe extern "C" fn misalloc_cv_state2_f32_alpha(state: *const misalloc_cv_
 pub unsafe extern "C" fn misalloc_cv_state2_f32_samples(state: *const misalloc_cv_state2_f32, samples: *mut u64) -> misalloc_status {
     // SAFETY: forwarded.
     unsafe { ops::samples::<2, f32, ControlVariates<2, f32>>(state.cast(), samples) }
+}
+
+/// The functions of `misalloc_cv_state2_f32` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_cv_state2_f32_functions() -> crate::testing::Functions<misalloc_cv_state2_f32, misalloc_config2_f32, f32, misalloc_estimate_f32> {
+    crate::testing::Functions {
+        n: 2,
+        size: MISALLOC_CV_STATE2_F32_SIZE,
+        config_default: misalloc_config2_f32_default,
+        init: misalloc_cv_state2_f32_init,
+        release: misalloc_cv_state2_f32_release,
+        record: misalloc_cv_state2_f32_record,
+        learn: misalloc_cv_state2_f32_learn,
+        update: misalloc_cv_state2_f32_update,
+        select: misalloc_cv_state2_f32_select,
+        select_u64: misalloc_cv_state2_f32_select_u64,
+        sample_budget: misalloc_cv_state2_f32_sample_budget,
+        cost_budget: misalloc_cv_state2_f32_cost_budget,
+        estimate: misalloc_cv_state2_f32_estimate,
+        take_estimate: misalloc_cv_state2_f32_take_estimate,
+        merge: misalloc_cv_state2_f32_merge,
+        fork: misalloc_cv_state2_f32_fork,
+        alpha: misalloc_cv_state2_f32_alpha,
+        samples: misalloc_cv_state2_f32_samples,
+    }
 }
 
 /// The configuration of a state of 3 techniques in `float` (`misalloc::Config<3, f32>`):
@@ -3020,6 +3280,32 @@ pub unsafe extern "C" fn misalloc_state3_f32_samples(state: *const misalloc_stat
     unsafe { ops::samples::<3, f32, RunningMoments<f32>>(state.cast(), samples) }
 }
 
+/// The functions of `misalloc_state3_f32` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_state3_f32_functions() -> crate::testing::Functions<misalloc_state3_f32, misalloc_config3_f32, f32, misalloc_estimate_f32> {
+    crate::testing::Functions {
+        n: 3,
+        size: MISALLOC_STATE3_F32_SIZE,
+        config_default: misalloc_config3_f32_default,
+        init: misalloc_state3_f32_init,
+        release: misalloc_state3_f32_release,
+        record: misalloc_state3_f32_record,
+        learn: misalloc_state3_f32_learn,
+        update: misalloc_state3_f32_update,
+        select: misalloc_state3_f32_select,
+        select_u64: misalloc_state3_f32_select_u64,
+        sample_budget: misalloc_state3_f32_sample_budget,
+        cost_budget: misalloc_state3_f32_cost_budget,
+        estimate: misalloc_state3_f32_estimate,
+        take_estimate: misalloc_state3_f32_take_estimate,
+        merge: misalloc_state3_f32_merge,
+        fork: misalloc_state3_f32_fork,
+        alpha: misalloc_state3_f32_alpha,
+        samples: misalloc_state3_f32_samples,
+    }
+}
+
 /// The size in bytes of a `misalloc_cv_state3_f32` block.
 pub const MISALLOC_CV_STATE3_F32_SIZE: usize = 208;
 
@@ -3272,6 +3558,32 @@ pub unsafe extern "C" fn misalloc_cv_state3_f32_alpha(state: *const misalloc_cv_
 pub unsafe extern "C" fn misalloc_cv_state3_f32_samples(state: *const misalloc_cv_state3_f32, samples: *mut u64) -> misalloc_status {
     // SAFETY: forwarded.
     unsafe { ops::samples::<3, f32, ControlVariates<3, f32>>(state.cast(), samples) }
+}
+
+/// The functions of `misalloc_cv_state3_f32` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_cv_state3_f32_functions() -> crate::testing::Functions<misalloc_cv_state3_f32, misalloc_config3_f32, f32, misalloc_estimate_f32> {
+    crate::testing::Functions {
+        n: 3,
+        size: MISALLOC_CV_STATE3_F32_SIZE,
+        config_default: misalloc_config3_f32_default,
+        init: misalloc_cv_state3_f32_init,
+        release: misalloc_cv_state3_f32_release,
+        record: misalloc_cv_state3_f32_record,
+        learn: misalloc_cv_state3_f32_learn,
+        update: misalloc_cv_state3_f32_update,
+        select: misalloc_cv_state3_f32_select,
+        select_u64: misalloc_cv_state3_f32_select_u64,
+        sample_budget: misalloc_cv_state3_f32_sample_budget,
+        cost_budget: misalloc_cv_state3_f32_cost_budget,
+        estimate: misalloc_cv_state3_f32_estimate,
+        take_estimate: misalloc_cv_state3_f32_take_estimate,
+        merge: misalloc_cv_state3_f32_merge,
+        fork: misalloc_cv_state3_f32_fork,
+        alpha: misalloc_cv_state3_f32_alpha,
+        samples: misalloc_cv_state3_f32_samples,
+    }
 }
 
 /// The configuration of a state of 4 techniques in `float` (`misalloc::Config<4, f32>`):
@@ -3564,6 +3876,32 @@ pub unsafe extern "C" fn misalloc_state4_f32_samples(state: *const misalloc_stat
     unsafe { ops::samples::<4, f32, RunningMoments<f32>>(state.cast(), samples) }
 }
 
+/// The functions of `misalloc_state4_f32` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_state4_f32_functions() -> crate::testing::Functions<misalloc_state4_f32, misalloc_config4_f32, f32, misalloc_estimate_f32> {
+    crate::testing::Functions {
+        n: 4,
+        size: MISALLOC_STATE4_F32_SIZE,
+        config_default: misalloc_config4_f32_default,
+        init: misalloc_state4_f32_init,
+        release: misalloc_state4_f32_release,
+        record: misalloc_state4_f32_record,
+        learn: misalloc_state4_f32_learn,
+        update: misalloc_state4_f32_update,
+        select: misalloc_state4_f32_select,
+        select_u64: misalloc_state4_f32_select_u64,
+        sample_budget: misalloc_state4_f32_sample_budget,
+        cost_budget: misalloc_state4_f32_cost_budget,
+        estimate: misalloc_state4_f32_estimate,
+        take_estimate: misalloc_state4_f32_take_estimate,
+        merge: misalloc_state4_f32_merge,
+        fork: misalloc_state4_f32_fork,
+        alpha: misalloc_state4_f32_alpha,
+        samples: misalloc_state4_f32_samples,
+    }
+}
+
 /// The size in bytes of a `misalloc_cv_state4_f32` block.
 pub const MISALLOC_CV_STATE4_F32_SIZE: usize = 272;
 
@@ -3816,6 +4154,32 @@ pub unsafe extern "C" fn misalloc_cv_state4_f32_alpha(state: *const misalloc_cv_
 pub unsafe extern "C" fn misalloc_cv_state4_f32_samples(state: *const misalloc_cv_state4_f32, samples: *mut u64) -> misalloc_status {
     // SAFETY: forwarded.
     unsafe { ops::samples::<4, f32, ControlVariates<4, f32>>(state.cast(), samples) }
+}
+
+/// The functions of `misalloc_cv_state4_f32` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_cv_state4_f32_functions() -> crate::testing::Functions<misalloc_cv_state4_f32, misalloc_config4_f32, f32, misalloc_estimate_f32> {
+    crate::testing::Functions {
+        n: 4,
+        size: MISALLOC_CV_STATE4_F32_SIZE,
+        config_default: misalloc_config4_f32_default,
+        init: misalloc_cv_state4_f32_init,
+        release: misalloc_cv_state4_f32_release,
+        record: misalloc_cv_state4_f32_record,
+        learn: misalloc_cv_state4_f32_learn,
+        update: misalloc_cv_state4_f32_update,
+        select: misalloc_cv_state4_f32_select,
+        select_u64: misalloc_cv_state4_f32_select_u64,
+        sample_budget: misalloc_cv_state4_f32_sample_budget,
+        cost_budget: misalloc_cv_state4_f32_cost_budget,
+        estimate: misalloc_cv_state4_f32_estimate,
+        take_estimate: misalloc_cv_state4_f32_take_estimate,
+        merge: misalloc_cv_state4_f32_merge,
+        fork: misalloc_cv_state4_f32_fork,
+        alpha: misalloc_cv_state4_f32_alpha,
+        samples: misalloc_cv_state4_f32_samples,
+    }
 }
 
 /// The configuration of a state of 8 techniques in `float` (`misalloc::Config<8, f32>`):
@@ -4108,6 +4472,32 @@ pub unsafe extern "C" fn misalloc_state8_f32_samples(state: *const misalloc_stat
     unsafe { ops::samples::<8, f32, RunningMoments<f32>>(state.cast(), samples) }
 }
 
+/// The functions of `misalloc_state8_f32` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_state8_f32_functions() -> crate::testing::Functions<misalloc_state8_f32, misalloc_config8_f32, f32, misalloc_estimate_f32> {
+    crate::testing::Functions {
+        n: 8,
+        size: MISALLOC_STATE8_F32_SIZE,
+        config_default: misalloc_config8_f32_default,
+        init: misalloc_state8_f32_init,
+        release: misalloc_state8_f32_release,
+        record: misalloc_state8_f32_record,
+        learn: misalloc_state8_f32_learn,
+        update: misalloc_state8_f32_update,
+        select: misalloc_state8_f32_select,
+        select_u64: misalloc_state8_f32_select_u64,
+        sample_budget: misalloc_state8_f32_sample_budget,
+        cost_budget: misalloc_state8_f32_cost_budget,
+        estimate: misalloc_state8_f32_estimate,
+        take_estimate: misalloc_state8_f32_take_estimate,
+        merge: misalloc_state8_f32_merge,
+        fork: misalloc_state8_f32_fork,
+        alpha: misalloc_state8_f32_alpha,
+        samples: misalloc_state8_f32_samples,
+    }
+}
+
 /// The size in bytes of a `misalloc_cv_state8_f32` block.
 pub const MISALLOC_CV_STATE8_F32_SIZE: usize = 624;
 
@@ -4360,4 +4750,30 @@ pub unsafe extern "C" fn misalloc_cv_state8_f32_alpha(state: *const misalloc_cv_
 pub unsafe extern "C" fn misalloc_cv_state8_f32_samples(state: *const misalloc_cv_state8_f32, samples: *mut u64) -> misalloc_status {
     // SAFETY: forwarded.
     unsafe { ops::samples::<8, f32, ControlVariates<8, f32>>(state.cast(), samples) }
+}
+
+/// The functions of `misalloc_cv_state8_f32` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn misalloc_cv_state8_f32_functions() -> crate::testing::Functions<misalloc_cv_state8_f32, misalloc_config8_f32, f32, misalloc_estimate_f32> {
+    crate::testing::Functions {
+        n: 8,
+        size: MISALLOC_CV_STATE8_F32_SIZE,
+        config_default: misalloc_config8_f32_default,
+        init: misalloc_cv_state8_f32_init,
+        release: misalloc_cv_state8_f32_release,
+        record: misalloc_cv_state8_f32_record,
+        learn: misalloc_cv_state8_f32_learn,
+        update: misalloc_cv_state8_f32_update,
+        select: misalloc_cv_state8_f32_select,
+        select_u64: misalloc_cv_state8_f32_select_u64,
+        sample_budget: misalloc_cv_state8_f32_sample_budget,
+        cost_budget: misalloc_cv_state8_f32_cost_budget,
+        estimate: misalloc_cv_state8_f32_estimate,
+        take_estimate: misalloc_cv_state8_f32_take_estimate,
+        merge: misalloc_cv_state8_f32_merge,
+        fork: misalloc_cv_state8_f32_fork,
+        alpha: misalloc_cv_state8_f32_alpha,
+        samples: misalloc_cv_state8_f32_samples,
+    }
 }

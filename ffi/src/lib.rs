@@ -280,7 +280,7 @@ pub const MISALLOC_UPDATE_NO_INFORMATION: misalloc_update = 3;
 
 /// An estimate of `μ = ∫ f` with its standard error (`misalloc::Estimate<f64>`).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct misalloc_estimate_f64 {
     /// The estimate of `μ`.
     pub value: f64,
@@ -292,7 +292,7 @@ pub struct misalloc_estimate_f64 {
 
 /// An estimate of `μ = ∫ f` with its standard error (`misalloc::Estimate<f32>`).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct misalloc_estimate_f32 {
     /// The estimate of `μ`.
     pub value: f32,
@@ -314,6 +314,38 @@ pub extern "C" fn misalloc_unit_interval_f64(bits: u64) -> f64 {
 #[no_mangle]
 pub extern "C" fn misalloc_unit_interval_f32(bits: u64) -> f32 {
     ops::unit_interval_f32(bits)
+}
+
+/// The extern functions of one state type as a table, so that the tests and
+/// the fuzz target can drive every type with one generic function. Not part
+/// of the C API (`..._functions()` are Rust functions, not in the header).
+#[doc(hidden)]
+pub mod testing {
+    use crate::misalloc_status;
+
+    /// The functions of state type `B` (configuration `C`, float `F`,
+    /// estimate `Est`), as in the header.
+    #[allow(missing_docs, clippy::type_complexity)]
+    pub struct Functions<B, C, F, Est> {
+        pub n: usize,
+        pub size: usize,
+        pub config_default: unsafe extern "C" fn(u32, *mut C) -> misalloc_status,
+        pub init: unsafe extern "C" fn(*mut B, *const C) -> misalloc_status,
+        pub release: unsafe extern "C" fn(*mut B) -> misalloc_status,
+        pub record: unsafe extern "C" fn(*mut B, u32, F, *const F, *mut F) -> misalloc_status,
+        pub learn: unsafe extern "C" fn(*mut B, u32, F, *const F) -> misalloc_status,
+        pub update: unsafe extern "C" fn(*mut B, *mut u32) -> misalloc_status,
+        pub select: unsafe extern "C" fn(*const B, F, *mut u32) -> misalloc_status,
+        pub select_u64: unsafe extern "C" fn(*const B, u64, *mut u32) -> misalloc_status,
+        pub sample_budget: unsafe extern "C" fn(*const B, u32, u32, *mut u32) -> misalloc_status,
+        pub cost_budget: unsafe extern "C" fn(*const B, F, *mut u32) -> misalloc_status,
+        pub estimate: unsafe extern "C" fn(*const B, *mut Est) -> misalloc_status,
+        pub take_estimate: unsafe extern "C" fn(*mut B, *mut Est) -> misalloc_status,
+        pub merge: unsafe extern "C" fn(*mut B, *const B) -> misalloc_status,
+        pub fork: unsafe extern "C" fn(*const B, *mut B) -> misalloc_status,
+        pub alpha: unsafe extern "C" fn(*const B, *mut F) -> misalloc_status,
+        pub samples: unsafe extern "C" fn(*const B, *mut u64) -> misalloc_status,
+    }
 }
 
 #[cfg(all(not(feature = "std"), not(test)))]

@@ -389,6 +389,32 @@ pub unsafe extern "C" fn {ty}_samples(state: *const {ty}, samples: *mut u64) -> 
     // SAFETY: forwarded.
     unsafe {{ ops::samples::<{k}>(state.cast(), samples) }}
 }}
+
+/// The functions of `{ty}` as a table, for the tests and the fuzz target (not in the header).
+#[doc(hidden)]
+#[must_use]
+pub fn {ty}_functions() -> crate::testing::Functions<{ty}, {config}, {float}, misalloc_estimate_{float}> {{
+    crate::testing::Functions {{
+        n: {n},
+        size: {size_const},
+        config_default: {config}_default,
+        init: {ty}_init,
+        release: {ty}_release,
+        record: {ty}_record,
+        learn: {ty}_learn,
+        update: {ty}_update,
+        select: {ty}_select,
+        select_u64: {ty}_select_u64,
+        sample_budget: {ty}_sample_budget,
+        cost_budget: {ty}_cost_budget,
+        estimate: {ty}_estimate,
+        take_estimate: {ty}_take_estimate,
+        merge: {ty}_merge,
+        fork: {ty}_fork,
+        alpha: {ty}_alpha,
+        samples: {ty}_samples,
+    }}
+}}
 "#
                 );
             }
