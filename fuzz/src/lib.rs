@@ -9,6 +9,7 @@
 //!
 //! See `FUZZING.md` at the repository root.
 
+pub mod c_api;
 pub mod check;
 pub mod control_variates;
 pub mod estimate;

@@ -4,6 +4,7 @@
 //! `fuzz/seeds/<target>/<name>`; `cargo test` (in `fuzz/`) checks that the
 //! committed files are exactly these and that each one runs clean.
 
+use crate::c_api::CApiInput;
 use crate::control_variates::ControlVariatesInput;
 use crate::estimate::{EstimateInput, Step};
 use crate::float::{lit, FuzzFloat};
@@ -32,6 +33,7 @@ macro_rules! input {
         }
     )*};
 }
+input!(CApiInput);
 input!(
     OpsInput,
     RulesInput,
@@ -1432,6 +1434,7 @@ pub fn all() -> Vec<Seed> {
     seeds.extend(moments_seeds_f32());
     seeds.extend(control_variates_seeds::<f64>("control_variates"));
     seeds.extend(control_variates_seeds::<f32>("control_variates_f32"));
+    seeds.extend(c_api_seeds());
     seeds
 }
 
@@ -1454,12 +1457,13 @@ pub fn run(target: &str, bytes: &[u8]) {
         "moments_f32" => crate::moments::run::<f32>(&decode(bytes)),
         "control_variates" => crate::control_variates::run::<f64>(&decode(bytes)),
         "control_variates_f32" => crate::control_variates::run::<f32>(&decode(bytes)),
+        "c_api" => crate::c_api::run(&decode(bytes)),
         other => panic!("unknown target {other}"),
     }
 }
 
 /// Every target, the `f64` ones first (`run.sh` runs them in `cargo fuzz list`'s order).
-pub const TARGETS: [&str; 12] = [
+pub const TARGETS: [&str; 13] = [
     "ops",
     "rules",
     "estimate",
@@ -1472,6 +1476,7 @@ pub const TARGETS: [&str; 12] = [
     "moments_f32",
     "control_variates",
     "control_variates_f32",
+    "c_api",
 ];
 
 /// The seeds of `control_variates` and `control_variates_f32`, the same
@@ -1765,4 +1770,67 @@ where
             ],
         ),
     ]
+}
+
+/// The seeds of `c_api`: per state type, an `init`, a sampling loop of
+/// plausible records with updates, estimates, budgets, a fork, records into
+/// it and a merge; then each bad-input operation once. Raw bytes in the
+/// format of `misalloc_fuzz::c_api` (op byte, then its arguments).
+fn c_api_seeds() -> Vec<Seed> {
+    let mut seeds = Vec::new();
+    for (pick, name) in [
+        (1u8, "loop_state3_f64"),
+        (7, "loop_cv_state8_f64"),
+        (9, "loop_state3_f32"),
+        (13, "loop_cv_state3_f32"),
+    ] {
+        let n = [2u8, 3, 4, 8][usize::from(pick % 4)];
+        let mut b = vec![pick];
+        // init: MEq (3), warm-up 2, floor 0.01 (tag 1, 41/4096), unit costs
+        b.extend([0, 3, 2, 1, 41, 0]);
+        b.extend(std::iter::repeat_n(1u8, usize::from(n)));
+        b.push(1); // no raw warm-up
+        for k in 0u8..48 {
+            // record: technique k % n, f = (k + 1)/16, pdfs 1 + j/8
+            b.extend([1, 1 + k % n, 1]);
+            b.extend(u16::from(k + 1).wrapping_mul(256).to_le_bytes());
+            for j in 0..n {
+                b.push(1);
+                b.extend((4096u16 + u16::from(j) * 512).to_le_bytes());
+            }
+            if k % 8 == 7 {
+                b.push(5); // update
+            }
+        }
+        b.extend([8, 1, 6, 1, 0, 8]); // estimate, select
+        b.extend(0x0123_4567_89AB_CDEFu64.to_le_bytes());
+        b.extend([7]); // budgets
+        b.extend(1000u32.to_le_bytes());
+        b.extend(2u32.to_le_bytes());
+        b.extend([1, 0, 40]);
+        b.extend([10, 0]); // fork
+        b.extend([4, 1, 1, 0, 16]); // record into the worker
+        for _ in 0..n {
+            b.extend([1, 0, 16]);
+        }
+        b.extend([9, 1, 9, 0, 8, 0]); // merge the worker, main into itself, take
+        seeds.push(seed("c_api", name, CApiInput(b)));
+    }
+    // Bad input on a state2_f64: NaNs (raw bits), techniques out of range,
+    // null pointers, misaligned and garbage blocks, another type, released.
+    let mut b = vec![0u8, 0, 3, 8, 1, 0, 1, 1, 1];
+    b.extend([1, 0]); // record: raw technique...
+    b.extend(u32::MAX.to_le_bytes());
+    b.push(0);
+    b.extend(f64::NAN.to_bits().to_le_bytes());
+    b.extend([0]);
+    b.extend(f64::INFINITY.to_bits().to_le_bytes());
+    b.extend([0]);
+    b.extend((-1.0f64).to_bits().to_le_bytes());
+    b.extend([11, 12, 3, 13]);
+    b.extend((0..200u8).map(|k| k.wrapping_mul(37)));
+    b.extend([14, 10, 1, 2, 1, 1]);
+    b.extend([0, 42, 1, 1, 0, 0]); // init with an unknown strategy
+    seeds.push(seed("c_api", "bad_input", CApiInput(b)));
+    seeds
 }

@@ -23,6 +23,7 @@ fn debug_of(target: &str, bytes: &[u8]) -> String {
         "moments_f32" => d::<misalloc_fuzz::moments::MomentsInput<f32>>(bytes),
         "control_variates" => d::<misalloc_fuzz::control_variates::ControlVariatesInput>(bytes),
         "control_variates_f32" => d::<misalloc_fuzz::control_variates::ControlVariatesInput<f32>>(bytes),
+        "c_api" => d::<misalloc_fuzz::c_api::CApiInput>(bytes),
         t => panic!("unknown target {t}"),
     }
 }
