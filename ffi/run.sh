@@ -9,7 +9,8 @@
 # 2. Host: the C example (ffi/examples/c_example.c + demo.c, C99, against the
 #    static and the shared library) and the C++ example (sample_ld.cpp, C++17)
 #    are built with warnings as errors, run, and their output diffed with the
-#    Rust twin's (ffi/examples/twin): bit for bit.
+#    Rust twin's (ffi/examples/twin): bit for bit. README.md's C example is
+#    compiled and run (ffi/examples/readme_main.c).
 # 3. Cortex-M4F: libmisalloc_ffi.a built no_std for thumbv7em-none-eabihf, the
 #    C firmware (ffi/firmware + demo.c) linked with Debian's gcc-arm-none-eabi
 #    (hard float), run under QEMU mps2-an386, its output diffed with the host's.
@@ -87,6 +88,13 @@ cc -std=c99 -pedantic "${cflags[@]}" ffi/examples/c_example.c ffi/examples/demo.
 LD_LIBRARY_PATH="$lib" "$out/c_example_shared" >"$out/c_example_shared.txt"
 diff -u "$out/twin.txt" "$out/c_example_shared.txt" || fail "the C example (shared library) differs"
 echo "$(wc -l <"$out/c_example.txt") lines, bit-identical to Rust (static and shared)"
+
+step "host: the README's C example compiles and runs"
+awk '/^```c$/ { on = 1; next } on && /^```$/ { exit } on' README.md >"$out/readme_snippet.h"
+[ -s "$out/readme_snippet.h" ] || fail "no \`\`\`c block in README.md"
+cc -std=c99 "${cflags[@]}" -I"$out" ffi/examples/readme_main.c "$lib/libmisalloc_ffi.a" -lm -lpthread -ldl \
+    -o "$out/readme_example"
+"$out/readme_example" || fail "the README's C example failed"
 
 step "host: the C++ SampleLd example against the Rust twin"
 g++ -std=c++17 "${cflags[@]}" ffi/examples/sample_ld.cpp "$lib/libmisalloc_ffi.a" -lm -lpthread -ldl \
