@@ -1,3 +1,34 @@
+/*
+ * misalloc.h: the C API of misalloc, adaptive sample allocation for multiple
+ * importance sampling. Link libmisalloc_ffi.a (or the shared library).
+ *
+ * State.  misalloc_stateN_F (plain estimate) and misalloc_cv_stateN_F (the
+ * pdfs as control variates), N in {2, 3, 4, 8}, F in {f64, f32}, are opaque
+ * blocks of MISALLOC_..._SIZE bytes aligned to MISALLOC_STATE_ALIGN. Put one
+ * anywhere (stack, static, struct); the library never allocates. Initialise
+ * it with ..._init (from a configuration that ..._default fills in), use it
+ * only through these functions; copying a live block (memcpy, assignment)
+ * makes an independent state; ..._release marks it dead.
+ *
+ * Errors.  Every function returns a misalloc_status: MISALLOC_OK, a code of
+ * misalloc::Error (1 to 21), or a code of the boundary (100 and up).
+ * misalloc_status_name names it. On error nothing is written and the state
+ * is unchanged, bit for bit. No function panics or aborts.
+ *
+ * Checked before any byte of a state is read: null pointers, the block's
+ * alignment, its 16-byte tag (magic, kind = N, float type, estimator, ABI
+ * version, live marker, check word): uninitialised or garbage blocks,
+ * states of another type, released states. Not catchable (undefined
+ * behaviour, as anywhere in C): pointers to memory that is not yours, blocks
+ * or arrays (pdfs, alpha, counts) shorter than their size, a block whose
+ * bytes were overwritten behind an intact tag (or uninitialised memory that
+ * happens to hold one; freed memory that held a state and was not released
+ * may), and two threads on one state at once (fork and merge instead).
+ *
+ * Results are those of the Rust API (misalloc::SampleAllocator) bit for bit;
+ * build C code that must match them with -ffp-contract=off.
+ */
+
 #ifndef MISALLOC_H
 #define MISALLOC_H
 
