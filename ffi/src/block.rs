@@ -96,7 +96,7 @@ pub struct Kind<const N: usize, F, E>(core::marker::PhantomData<(F, E)>);
 
 impl<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>> Kind<N, F, E> {
     /// `N`, float, estimator and ABI version in one word. `N ≤ 255` (the
-    /// header has `N ≤ 8`), checked at compile time by [`Kind::SIZE_FITS`]'s users.
+    /// header has `N ≤ 8`), asserted at compile time.
     #[allow(clippy::cast_possible_truncation)] // N ≤ 255: asserted below.
     pub const KIND: u32 = {
         assert!(N <= 255);
