@@ -9,10 +9,10 @@
 //! Not published: the library's own package must build and test without it.
 #![cfg_attr(not(feature = "std"), no_std)]
 
-/// `no_std`: the firmware builds it with `default-features = false`.
+// `no_std`: the firmware builds it with `default-features = false`.
 pub mod scenario;
 
-/// `no_std`: the interrupt-driven firmware's sampler and main-loop steps.
+// `no_std`: the interrupt-driven firmware's sampler and main-loop steps.
 pub mod realtime;
 
 #[cfg(feature = "std")]
