@@ -10,8 +10,8 @@
 
 use crate::float::FuzzFloat;
 use misalloc::{
-    Batch, BatchControls, Error, Estimate, Estimator, Mixture, RunningEstimate, RunningMoments, SampleAllocator,
-    TechniqueMoments,
+    Batch, BatchControls, Error, Estimate, Estimator, Memory, Mixture, RunningEstimate, RunningMoments,
+    SampleAllocator, TechniqueMoments,
 };
 
 /// A streaming 64-bit hash (FNV-1a over words, then a final mix) of the bits
@@ -369,6 +369,27 @@ impl<F: FuzzFloat> Contribution<F> {
         }
     }
 
+    /// Asserts that `c`, the contribution `record` returned for the sample
+    /// (`technique`, `f`, `pdfs`) drawn from `m`, is one this model allows
+    /// and exactly `one_sample_balance` of it.
+    pub fn assert_recorded<const N: usize>(
+        &self,
+        c: F,
+        m: &Mixture<N, F>,
+        technique: usize,
+        f: F,
+        pdfs: &[F; N],
+        what: &str,
+    ) {
+        assert!(self.allows_value(c), "{what}: contribution {c:e}, expected {self:?}");
+        let osb = misalloc::one_sample_balance(m, technique, f, pdfs);
+        assert_eq!(
+            osb.map(F::to_bits64),
+            Ok(c.to_bits64()),
+            "{what}: one_sample_balance differs"
+        );
+    }
+
     /// Whether the contribution may be refused as beyond `MAX_ABS`.
     pub fn allows_overflow(&self) -> bool {
         match *self {
@@ -411,4 +432,24 @@ pub fn max_abs_diff<const N: usize, F: FuzzFloat>(a: &[F; N], b: &[F; N]) -> f64
     a.iter()
         .zip(b)
         .fold(0.0, |m, (x, y)| m.max((x.to_f64() - y.to_f64()).abs()))
+}
+
+/// `freeze` or `unfreeze`, whichever changes the flag: the flag flips, and
+/// flipping it back gives the state as it was, bit for bit.
+pub fn toggle_checked<const N: usize, F: FuzzFloat, E: Estimator<N, F>, M: Memory<N, F>>(
+    s: &mut SampleAllocator<N, F, E, M>,
+) {
+    let before = s.clone();
+    let flip = |s: &mut SampleAllocator<N, F, E, M>| {
+        if s.is_frozen() {
+            s.unfreeze();
+        } else {
+            s.freeze();
+        }
+    };
+    flip(s);
+    assert_ne!(s.is_frozen(), before.is_frozen());
+    let mut back = s.clone();
+    flip(&mut back);
+    misalloc_support::oracle::assert_same_state(&before, &back, "freeze changed more than the flag");
 }

@@ -32,12 +32,11 @@
 use crate::check::{self, Contribution, Snapshot};
 use crate::float::{lit, FuzzFloat};
 use crate::input::{self, Encoder};
-use crate::ops::{self, ConfigIn, MergeKind, Who};
+use crate::ops::{self, encode_who, who, ConfigIn, MergeKind, Who};
 use crate::rng::SplitMix;
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{
-    allocate, one_sample_balance, Batch, CoMoments, ControlVariates, Error, Estimator, SampleAllocator,
-    TechniqueMoments, Update,
+    allocate, Batch, CoMoments, ControlVariates, Error, Estimator, SampleAllocator, TechniqueMoments, Update,
 };
 use misalloc_support::oracle::{self, estimate_bits, same_control_variates};
 use rand_core::Rng;
@@ -111,23 +110,9 @@ pub struct ControlVariatesInput<F: FuzzFloat = f64> {
     pub ops: Vec<Op<F>>,
 }
 
-fn who(u: &mut Unstructured) -> Result<Who> {
-    Ok(if input::byte(u)? & 1 == 0 {
-        Who::Main
-    } else {
-        Who::Other
-    })
-}
-
-fn encode_who(w: Who) -> u8 {
-    u8::from(w != Who::Main)
-}
-
 fn sample<F: FuzzFloat>(u: &mut Unstructured) -> Result<(usize, F, [F; N])> {
-    let technique = input::technique(u, N)?;
-    let f = input::val(u)?;
-    let pdfs = input::first(&input::array8(u, N, input::pos)?);
-    Ok((technique, f, pdfs))
+    let (technique, f, pdfs) = ops::sample(u, N)?;
+    Ok((technique, f, input::first(&pdfs)))
 }
 
 /// A co-moment count: a byte below 250 as it is, 250 `u64::MAX`, 251
@@ -214,11 +199,7 @@ fn op<F: FuzzFloat>(u: &mut Unstructured) -> Result<Op<F>> {
         },
         5 => Op::Update(who(u)?),
         6 => Op::Fork,
-        7 => Op::Merge(match input::byte(u)? % 3 {
-            0 => MergeKind::MainFromOther,
-            1 => MergeKind::OtherFromMain,
-            _ => MergeKind::MainFromItself,
-        }),
+        7 => Op::Merge(ops::merge_kind(u)?),
         8 => Op::Estimate,
         9 => Op::Fit(co_moments(u)?),
         10 => Op::Simulate {
@@ -247,23 +228,8 @@ impl<F: FuzzFloat> ControlVariatesInput<F> {
     /// The bytes that decode to this input (for seeds).
     pub fn encode(&self) -> Vec<u8> {
         let mut e = Encoder::new();
-        let c = &self.config;
-        e.rule(c.rule);
-        for &x in &c.costs[..N] {
-            e.pos(x);
-        }
-        e.frac(c.floor, N);
-        e.u8(if c.warmup == u64::MAX {
-            255
-        } else {
-            c.warmup.min(254) as u8
-        });
-        let sample = |e: &mut Encoder, t: usize, f: F, pdfs: &[F; N]| {
-            e.technique(t).val(f);
-            for &p in pdfs {
-                e.pos(p);
-            }
-        };
+        ops::encode_config(&mut e, &self.config, N);
+        let sample = |e: &mut Encoder, t: usize, f: F, pdfs: &[F; N]| ops::encode_sample(e, N, t, f, pdfs);
         for op in &self.ops {
             match *op {
                 Op::Record {
@@ -350,19 +316,7 @@ impl<F: FuzzFloat> ControlVariatesInput<F> {
 /// `with_estimator` must report exactly as `Config::validate` does) one with
 /// the default configuration of its rule.
 fn build<F: FuzzFloat>(c: &ConfigIn<F>) -> CvAllocator<F> {
-    let (config, expected, warmup_error) = ops::config::<N, F>(c);
-    assert_eq!(config.validate().err(), expected, "Config::validate for {c:?}");
-    let state = match (CvAllocator::<F>::with_estimator(config), expected) {
-        (Ok(s), None) if warmup_error.is_none() => s,
-        (Err(e), Some(want)) => {
-            assert_eq!(e, want, "with_estimator for {c:?}");
-            CvAllocator::<F>::with_estimator(misalloc::Config::new(c.rule)).expect("the default configuration is valid")
-        }
-        (Ok(_), None) => {
-            CvAllocator::<F>::with_estimator(misalloc::Config::new(c.rule)).expect("the default configuration is valid")
-        }
-        (r, want) => panic!("with_estimator for {c:?}: {r:?}, expected error {want:?}"),
-    };
+    let state = ops::built(c, CvAllocator::<F>::with_estimator);
     assert_eq!(state.estimator().count(), 0);
     assert!(state.estimate().is_none());
     state
@@ -417,13 +371,7 @@ pub fn record_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, technique: usize, f:
     match result {
         Ok(c) => {
             assert!(!learning, "{}: recorded though its accumulator overflows", what());
-            assert!(
-                contribution.allows_value(c),
-                "{}: contribution {c:e}, expected {contribution:?}",
-                what()
-            );
-            let osb = one_sample_balance(before.mixture(), technique, f, pdfs);
-            assert_eq!(osb.map(F::to_bits64), Ok(c.to_bits64()), "one_sample_balance differs");
+            contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
             assert_eq!(
                 push.map(F::to_bits64),
                 Ok(c.to_bits64()),
@@ -898,22 +846,6 @@ fn apply<F: FuzzFloat>(w: &mut World<F>, op: &Op<F>) {
             integrand,
             scale,
         } => simulate(w.state(who), seed, count, integrand, scale),
-        Op::Toggle(who) => {
-            let s = w.state(who);
-            let before = s.clone();
-            if s.is_frozen() {
-                s.unfreeze();
-            } else {
-                s.freeze();
-            }
-            assert_ne!(s.is_frozen(), before.is_frozen());
-            let mut back = s.clone();
-            if before.is_frozen() {
-                back.freeze();
-            } else {
-                back.unfreeze();
-            }
-            Snapshot::of(&before).assert_unchanged(&back, "freeze changed more than the flag");
-        }
+        Op::Toggle(who) => check::toggle_checked(w.state(who)),
     }
 }

@@ -16,10 +16,7 @@ use crate::float::{lit, FuzzFloat};
 use crate::input::{self, first, Encoder};
 use crate::rng::SplitMix;
 use arbitrary::{Arbitrary, Result, Unstructured};
-use misalloc::{
-    allocate, one_sample_balance, Batch, Config, Error, Mixture, RunningMoments, SampleAllocator, TechniqueMoments,
-    Update,
-};
+use misalloc::{allocate, Batch, Config, Error, Mixture, RunningMoments, SampleAllocator, TechniqueMoments, Update};
 use misalloc_support::oracle;
 use rand_core::Rng;
 
@@ -144,12 +141,49 @@ pub(crate) fn encode_count<F: FuzzFloat>(e: &mut Encoder, x: u32) {
     e.count::<F>(x, 192, 0xff);
 }
 
-fn who(u: &mut Unstructured) -> Result<Who> {
+/// A [`Who`]: byte & 1.
+pub(crate) fn who(u: &mut Unstructured) -> Result<Who> {
     Ok(if input::byte(u)? & 1 == 0 {
         Who::Main
     } else {
         Who::Other
     })
+}
+
+/// A [`MergeKind`]: byte % 3.
+pub(crate) fn merge_kind(u: &mut Unstructured) -> Result<MergeKind> {
+    Ok(match input::byte(u)? % 3 {
+        0 => MergeKind::MainFromOther,
+        1 => MergeKind::OtherFromMain,
+        _ => MergeKind::MainFromItself,
+    })
+}
+
+/// The byte [`who`] reads as `w`.
+pub(crate) fn encode_who(w: Who) -> u8 {
+    u8::from(w != Who::Main)
+}
+
+/// Writes a configuration as [`config_in`] reads it for `n` techniques.
+pub(crate) fn encode_config<F: FuzzFloat>(e: &mut Encoder, c: &ConfigIn<F>, n: usize) {
+    e.rule(c.rule);
+    for &x in &c.costs[..n] {
+        e.pos(x);
+    }
+    e.frac(c.floor, n);
+    e.u8(if c.warmup == u64::MAX {
+        255
+    } else {
+        c.warmup.min(254) as u8
+    });
+}
+
+/// Writes a sample as [`sample`] reads it for `n` techniques.
+pub(crate) fn encode_sample<F: FuzzFloat>(e: &mut Encoder, n: usize, technique: usize, f: F, pdfs: &[F]) {
+    e.technique(technique).val(f);
+    for &p in &pdfs[..n] {
+        e.pos(p);
+    }
 }
 
 pub(crate) fn config_in<F: FuzzFloat>(u: &mut Unstructured, n: usize) -> Result<ConfigIn<F>> {
@@ -168,7 +202,8 @@ pub(crate) fn config_in<F: FuzzFloat>(u: &mut Unstructured, n: usize) -> Result<
     })
 }
 
-fn sample<F: FuzzFloat>(u: &mut Unstructured, n: usize) -> Result<(usize, F, [F; 8])> {
+/// A sample for `n` techniques: technique, `f` as [`input::val`], `n` pdfs as [`input::pos`].
+pub(crate) fn sample<F: FuzzFloat>(u: &mut Unstructured, n: usize) -> Result<(usize, F, [F; 8])> {
     let technique = input::technique(u, n)?;
     let f = input::val(u)?;
     let pdfs = input::array8(u, n, input::pos)?;
@@ -219,11 +254,7 @@ fn op<F: FuzzFloat>(u: &mut Unstructured, n: usize) -> Result<Op<F>> {
             min: count::<F>(u)?,
         },
         11 => Op::CostBudget(input::num(u)?),
-        12 => Op::Merge(match input::byte(u)? % 3 {
-            0 => MergeKind::MainFromOther,
-            1 => MergeKind::OtherFromMain,
-            _ => MergeKind::MainFromItself,
-        }),
+        12 => Op::Merge(merge_kind(u)?),
         13 => Op::Sequence(u32::from(input::byte(u)?)),
         14 => Op::Simulate {
             who: who(u)?,
@@ -256,24 +287,10 @@ impl<F: FuzzFloat> OpsInput<F> {
         let n = self.n;
         e.technique_count(n);
         for c in [&self.main, &self.other] {
-            e.rule(c.rule);
-            for &x in &c.costs[..n] {
-                e.pos(x);
-            }
-            e.frac(c.floor, n);
-            e.u8(if c.warmup == u64::MAX {
-                255
-            } else {
-                c.warmup.min(254) as u8
-            });
+            encode_config(&mut e, c, n);
         }
-        let who = |w: Who| if w == Who::Main { 0 } else { 1 };
-        let sample = |e: &mut Encoder, t: usize, f: F, pdfs: &[F; 8]| {
-            e.technique(t).val(f);
-            for &p in &pdfs[..n] {
-                e.pos(p);
-            }
-        };
+        let who = encode_who;
+        let sample = |e: &mut Encoder, t: usize, f: F, pdfs: &[F; 8]| encode_sample(e, n, t, f, pdfs);
         for op in &self.ops {
             match *op {
                 Op::Record {
@@ -395,26 +412,36 @@ pub(crate) fn config<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> (Config<N
 /// A state for the configuration, or (if it is invalid, which `new` must
 /// report exactly) the default configuration for its rule.
 fn build<const N: usize, F: FuzzFloat>(c: &ConfigIn<F>) -> Tracked<N, F> {
-    let (config, expected, warmup_error) = config::<N, F>(c);
-    assert_eq!(config.validate().err(), expected, "Config::validate for {c:?}");
-    let state = match (SampleAllocator::new(config), expected.or(warmup_error)) {
-        (Ok(s), None) => s,
-        (Err(e), Some(want)) => {
-            assert_eq!(e, want, "SampleAllocator::new for {c:?}");
-            SampleAllocator::new(Config::new(c.rule)).expect("the default configuration is valid")
-        }
-        (Ok(_), Some(Error::InvalidWarmup)) => {
-            SampleAllocator::new(Config::new(c.rule)).expect("the default configuration is valid")
-        }
-        (r, want) => panic!("SampleAllocator::new for {c:?}: {r:?}, expected error {want:?}"),
-    };
-    let fresh = Tracked::new(state);
+    let fresh = Tracked::new(built(c, SampleAllocator::new));
     assert_eq!(fresh.mis.samples(), [0; N]);
     assert!(fresh.mis.estimate().is_none());
     assert!(!fresh.mis.is_frozen());
     assert_eq!(fresh.mis.alpha(), Mixture::<N, F>::equal().as_array());
     fresh.check();
     fresh
+}
+
+/// The state `make` builds from the configuration `c`, which must refuse an
+/// invalid configuration with exactly the error `Config::validate` gives (the
+/// first bad cost, then the floor); for an invalid configuration (or an
+/// invalid warm-up, which `Warmup::try_from` refused) the state `make` builds
+/// from the default configuration of the rule.
+pub(crate) fn built<const N: usize, F: FuzzFloat, S: core::fmt::Debug>(
+    c: &ConfigIn<F>,
+    make: impl Fn(Config<N, F>) -> core::result::Result<S, Error>,
+) -> S {
+    let (config, expected, warmup_error) = config::<N, F>(c);
+    assert_eq!(config.validate().err(), expected, "Config::validate for {c:?}");
+    let default = || make(Config::new(c.rule)).expect("the default configuration is valid");
+    match (make(config), expected) {
+        (Ok(s), None) if warmup_error.is_none() => s,
+        (Ok(_), None) => default(),
+        (Err(e), Some(want)) => {
+            assert_eq!(e, want, "building a state for {c:?}");
+            default()
+        }
+        (r, want) => panic!("building a state for {c:?}: {r:?}, expected error {want:?}"),
+    }
 }
 
 /// A state and the shadow of its one-sample stream: every contribution
@@ -719,13 +746,7 @@ pub fn record_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, techn
                 "{}: recorded though its accumulator overflows",
                 what()
             );
-            assert!(
-                contribution.allows_value(c),
-                "{}: contribution {c:e}, expected {contribution:?}",
-                what()
-            );
-            let osb = one_sample_balance(before.mixture(), technique, f, pdfs);
-            assert_eq!(osb.map(F::to_bits64), Ok(c.to_bits64()), "one_sample_balance differs");
+            contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
             assert_eq!(learned, Ok(()), "record succeeded but learn failed");
             for i in 0..N {
                 assert!(
@@ -1155,10 +1176,46 @@ pub fn merge_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, other:
 /// CDF), a small family of integrands times `scale`, `select_rng` for the
 /// technique and an update every 16 samples, all checked.
 pub fn simulate<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, seed: u64, count: u8, integrand: u8, scale: F) {
+    simulate_on(s, seed, count, integrand, scale);
+}
+
+/// What [`simulate_on`] drives: a state (or several in step) that selects from
+/// its mixture, records the samples and updates, each call checked.
+pub(crate) trait Sampler<const N: usize, F: FuzzFloat> {
+    /// The mixture the next technique is selected from.
+    fn mixture(&self) -> &Mixture<N, F>;
+    /// Records a sample, checked.
+    fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]);
+    /// Updates, checked.
+    fn update(&mut self);
+}
+
+impl<const N: usize, F: FuzzFloat> Sampler<N, F> for Tracked<N, F> {
+    fn mixture(&self) -> &Mixture<N, F> {
+        self.mis.mixture()
+    }
+    fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) {
+        record_checked(self, technique, f, pdfs);
+    }
+    fn update(&mut self) {
+        update_checked(&mut self.mis);
+    }
+}
+
+/// The loop of [`simulate`] on any [`Sampler`]: `count` samples from the
+/// seed's `SplitMix`, the technique by `select_rng` (checked against the
+/// oracle) from the sampler's mixture, an update after every 16th.
+pub(crate) fn simulate_on<const N: usize, F: FuzzFloat>(
+    s: &mut impl Sampler<N, F>,
+    seed: u64,
+    count: u8,
+    integrand: u8,
+    scale: F,
+) {
     let mut rng = SplitMix(seed);
     for step in 0..count {
         let bits = rng.next_u64();
-        let i = oracle::select_rng_checked(s.mis.mixture(), &[bits]);
+        let i = oracle::select_rng_checked(s.mixture(), &[bits]);
         let u = F::unit_interval(rng.next_u64());
         let x = u.powf(F::ONE / (F::from_usize(i) + F::ONE));
         let pdfs: [F; N] = core::array::from_fn(|k| (F::from_usize(k) + F::ONE) * x.powi(k as i32));
@@ -1175,9 +1232,9 @@ pub fn simulate<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, seed: u64, 
                 // MIN_POSITIVE, so f·x is subnormal for small x).
                 _ => tiny::<F>() * x,
             };
-        record_checked(s, i, f, &pdfs);
+        s.record(i, f, &pdfs);
         if step % 16 == 15 {
-            update_checked(&mut s.mis);
+            s.update();
         }
     }
 }
