@@ -43,6 +43,6 @@ pub use laws::{
 };
 pub use same::{assert_same, assert_same_state, bits, estimate_bits, same_bits};
 pub use state::{
-    allocator, allocator_with, decaying, estimate, floor_valid, forgetting_allocator, mixture, moments_valid, running,
-    simplex_tolerance, technique, SUM_ULPS,
+    allocator, allocator_with, decaying, estimate, floor_valid, forgetting_allocator, merged_decaying,
+    merged_forgetting_allocator, mixture, moments_valid, running, simplex_tolerance, technique, SUM_ULPS,
 };

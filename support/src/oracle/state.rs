@@ -188,6 +188,18 @@ pub fn allocator_with<const N: usize, F: OracleFloat, E: Estimator<N, F>>(s: &Sa
 pub fn forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
     s: &SampleAllocator<N, F, E, Forgetting<N, F>>,
 ) {
+    merged_forgetting_allocator(s, 1.0);
+}
+
+/// [`forgetting_allocator`] for a state that merges may have combined from
+/// up to `streams` streams (1 for a state that never merged; a merge adds the
+/// two states' figures): `SampleAllocator::merge` adds the weights of the two
+/// states, so each technique's weight is then bounded by `streams` times the
+/// geometric series, not by the series ([`merged_decaying`]).
+pub fn merged_forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
+    s: &SampleAllocator<N, F, E, Forgetting<N, F>>,
+    streams: f64,
+) {
     let config = s.config();
     assert!(config.validate().is_ok(), "a live state holds an invalid config");
     mixture(s.mixture(), config.floor());
@@ -197,7 +209,7 @@ pub fn forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
     for (i, n) in s.samples().iter().enumerate() {
         let t = s.technique(i).expect("technique in range");
         assert_eq!(t.count(), *n);
-        decaying(t, retention, steps);
+        merged_decaying(t, retention, steps, streams);
         assert_eq!(s.moments(i), t.moments());
     }
     assert!(s.technique(N).is_none());
@@ -220,6 +232,13 @@ pub fn forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
 /// own sample), so `W²/W₂` is within `(3T + 1) ε`; its bounds are checked
 /// with `4(1 + T) ε`.
 pub fn decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F, steps: u64) {
+    merged_decaying(t, retention, steps, 1.0);
+}
+
+/// [`decaying`] for an accumulator merged from up to `streams` streams: the
+/// weight at most `streams / (1 − λ)` (each stream's at most the series,
+/// and a merge adds them), with the same relative margin.
+pub fn merged_decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F, steps: u64, streams: f64) {
     let (w, ess) = (t.weight().to_f64(), t.effective_samples().to_f64());
     let eps = F::EPSILON.to_f64();
     assert!(w.is_finite() && w >= 0.0, "weight {w:e}");
@@ -231,9 +250,10 @@ pub fn decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F, steps:
     let lambda = retention.to_f64();
     if lambda < 1.0 {
         let series = 1.0 / (1.0 - lambda);
+        let bound = streams * series;
         assert!(
-            w <= series * (1.0 + 4.0 * eps * series),
-            "weight {w:e} above 1/(1 − λ) = {series:e}"
+            w <= bound * (1.0 + 4.0 * eps * bound),
+            "weight {w:e} above {streams} × 1/(1 − λ) = {bound:e}"
         );
     }
     // W ≤ W²/W₂ (every weight at most 1, so W₂ ≤ W) ≤ count (Cauchy–Schwarz).
