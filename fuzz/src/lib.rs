@@ -13,6 +13,7 @@ pub mod check;
 pub mod control_variates;
 pub mod estimate;
 pub mod float;
+pub mod forgetting;
 pub mod input;
 pub mod mixture;
 pub mod moments;

@@ -7,6 +7,7 @@
 use crate::control_variates::ControlVariatesInput;
 use crate::estimate::{EstimateInput, Step};
 use crate::float::{lit, FuzzFloat};
+use crate::forgetting::ForgettingInput;
 use crate::mixture::MixtureInput;
 use crate::moments::MomentsInput;
 use crate::ops::{ConfigIn, MergeKind, Op, OpsInput, Who};
@@ -38,7 +39,8 @@ input!(
     EstimateInput,
     MixtureInput,
     MomentsInput,
-    ControlVariatesInput
+    ControlVariatesInput,
+    ForgettingInput
 );
 input!(
     OpsInput<f32>,
@@ -46,7 +48,8 @@ input!(
     EstimateInput<f32>,
     MixtureInput<f32>,
     MomentsInput<f32>,
-    ControlVariatesInput<f32>
+    ControlVariatesInput<f32>,
+    ForgettingInput<f32>
 );
 
 fn seed(target: &'static str, name: &'static str, input: impl Input) -> Seed {
@@ -1432,6 +1435,8 @@ pub fn all() -> Vec<Seed> {
     seeds.extend(moments_seeds_f32());
     seeds.extend(control_variates_seeds::<f64>("control_variates"));
     seeds.extend(control_variates_seeds::<f32>("control_variates_f32"));
+    seeds.extend(forgetting_seeds::<f64>("forgetting"));
+    seeds.extend(forgetting_seeds::<f32>("forgetting_f32"));
     seeds
 }
 
@@ -1454,12 +1459,14 @@ pub fn run(target: &str, bytes: &[u8]) {
         "moments_f32" => crate::moments::run::<f32>(&decode(bytes)),
         "control_variates" => crate::control_variates::run::<f64>(&decode(bytes)),
         "control_variates_f32" => crate::control_variates::run::<f32>(&decode(bytes)),
+        "forgetting" => crate::forgetting::run::<f64>(&decode(bytes)),
+        "forgetting_f32" => crate::forgetting::run::<f32>(&decode(bytes)),
         other => panic!("unknown target {other}"),
     }
 }
 
 /// Every target, the `f64` ones first (`run.sh` runs them in `cargo fuzz list`'s order).
-pub const TARGETS: [&str; 12] = [
+pub const TARGETS: [&str; 14] = [
     "ops",
     "rules",
     "estimate",
@@ -1472,6 +1479,8 @@ pub const TARGETS: [&str; 12] = [
     "moments_f32",
     "control_variates",
     "control_variates_f32",
+    "forgetting",
+    "forgetting_f32",
 ];
 
 /// The seeds of `control_variates` and `control_variates_f32`, the same
@@ -1762,6 +1771,194 @@ where
                     [[one, F::MAX, F::MAX], [F::ZERO, one, F::MAX], [F::ZERO, F::ZERO, one]],
                     [F::MAX; 3],
                 ),
+            ],
+        ),
+    ]
+}
+
+/// The seeds of `forgetting` and `forgetting_f32`, the same inputs in each
+/// type (constants rounded to it once; `MAX_ABS`, the subnormals and `MAX`
+/// are the type's own).
+fn forgetting_seeds<F: FuzzFloat>(target: &'static str) -> Vec<Seed>
+where
+    ForgettingInput<F>: Input,
+{
+    use crate::forgetting::{Loop, Op as FOp, Sample};
+    use misalloc::Strategy;
+    use Who::{Main, Other};
+    let l = lit::<F>;
+    let config = |n: usize, rule: Strategy, floor: f64, warmup: u64| ConfigIn::<F> {
+        rule,
+        costs: core::array::from_fn(|k| {
+            if k < n {
+                l([1.0, 6.24, 3.28, 0.5][k % 4])
+            } else {
+                F::ZERO
+            }
+        }),
+        floor: l(floor),
+        warmup,
+    };
+    let sample = |technique: usize, f: F, p: &[F]| Sample {
+        technique,
+        f,
+        pdfs: core::array::from_fn(|k| p.get(k).copied().unwrap_or(F::ZERO)),
+    };
+    let rec = |who: Who, technique: usize, f: F, p: &[F]| FOp::Record(who, sample(technique, f, p));
+    let learn = |who: Who, technique: usize, f: F, p: &[F]| FOp::Learn(who, sample(technique, f, p));
+    let sim = |who: Who, seed: u64, count: u8, integrand: u8, scale: f64| {
+        FOp::Simulate(
+            who,
+            Loop {
+                seed,
+                count,
+                integrand,
+                scale: l(scale),
+            },
+        )
+    };
+    let s = |name: &'static str, n: usize, config: ConfigIn<F>, half_life: u64, ops: Vec<FOp<F>>| {
+        seed(
+            target,
+            name,
+            ForgettingInput {
+                n,
+                config,
+                half_life,
+                ops,
+            },
+        )
+    };
+    let (one, nan, inf, sub) = (F::ONE, F::NAN, F::INFINITY, F::MIN_SUBNORMAL);
+    let meq = Strategy::Rule(Rule::MEq);
+    vec![
+        // Every operation once, forgetting with a half-life of 16 samples.
+        s(
+            "every_op_n3",
+            3,
+            config(3, meq, 0.01, 2),
+            16,
+            vec![
+                sim(Main, 1, 64, 2, 1.0),
+                rec(Main, 0, l(0.5), &[l(1.0), l(0.5), l(0.25)]),
+                learn(Main, 1, l(2.0), &[l(1.0), l(1.5), l(2.0)]),
+                FOp::Update(Main),
+                FOp::TakeEstimate(Main),
+                FOp::Fork,
+                sim(Other, 2, 40, 4, 1.0),
+                FOp::Merge(MergeKind::MainFromOther),
+                FOp::Update(Main),
+                FOp::Toggle(Main),
+                FOp::Update(Main),
+                FOp::Toggle(Main),
+                FOp::TakeEstimate(Main),
+                FOp::TakeEstimate(Other),
+            ],
+        ),
+        // The shortest half-life: each sample halves every older weight.
+        s(
+            "half_life_one_n1",
+            1,
+            config(1, Strategy::Rule(Rule::InverseVariance), 0.0, 2),
+            1,
+            vec![
+                sim(Main, 3, 200, 5, 1.0),
+                FOp::Update(Main),
+                FOp::TakeEstimate(Main),
+                sim(Main, 4, 100, 3, 1.0),
+                FOp::Update(Main),
+            ],
+        ),
+        // The optimal mixture's schedule on the weight remembered, N = 8.
+        s(
+            "optimal_n8",
+            8,
+            config(8, Strategy::Optimal, 0.01, 2),
+            64,
+            vec![
+                sim(Main, 5, 255, 4, 1.0),
+                sim(Main, 6, 255, 3, 1.0),
+                FOp::Update(Main),
+                FOp::TakeEstimate(Main),
+                sim(Main, 7, 255, 2, -1.0),
+            ],
+        ),
+        // A half-life of u64::MAX, under Kleiss–Pittau: nothing is forgotten.
+        s(
+            "never_forgets_n2",
+            2,
+            config(2, Strategy::KleissPittau, 0.05, 4),
+            u64::MAX,
+            vec![sim(Main, 8, 200, 6, 1.0), FOp::Update(Main), sim(Main, 9, 100, 1, 2.0)],
+        ),
+        // Every documented refusal of a sample, and ratios at the limit.
+        s(
+            "invalid_samples_n2",
+            2,
+            config(2, Strategy::Rule(Rule::SigmaEq), 0.0, 2),
+            3,
+            vec![
+                rec(Main, 0, nan, &[one, one]),
+                rec(Main, 0, inf, &[one, one]),
+                rec(Main, 0, one, &[inf, one]),
+                rec(Main, 0, one, &[one, nan]),
+                rec(Main, 0, one, &[one, l(-1.0)]),
+                rec(Main, 0, one, &[l(-0.0), F::ZERO]),
+                rec(Main, 1, one, &[one, F::ZERO]),
+                rec(Main, 0, one, &[sub, F::ZERO]),
+                rec(Main, 0, F::MAX_ABS, &[l(0.5), l(0.5)]),
+                rec(Main, 0, one, &[F::MAX, F::MAX]),
+                rec(Main, 130, one, &[one, one]),
+                rec(Main, usize::MAX, one, &[one, one]),
+                rec(Main, 0, F::MAX_ABS, &[one, one]),
+                rec(Main, 1, -F::MAX_ABS, &[one, one]),
+                rec(Main, 0, F::MAX_ABS, &[one, one]),
+                learn(Main, 1, -F::MAX_ABS, &[one, one]),
+                learn(Main, 1, l(-0.0), &[F::ZERO, one]),
+                rec(Main, 0, sub, &[sub, sub]),
+                FOp::Update(Main),
+            ],
+        ),
+        // A zero half-life is refused; the samples then forget at once.
+        s(
+            "invalid_half_life_n3",
+            3,
+            config(3, Strategy::Rule(Rule::InverseSecondMoment), 0.02, 3),
+            0,
+            vec![sim(Main, 10, 120, 7, 1.0), FOp::Update(Main), sim(Main, 11, 60, 0, 1.0)],
+        ),
+        // Frames: the estimate taken between loops whose integrand changes.
+        s(
+            "frames_n3",
+            3,
+            config(3, Strategy::Rule(Rule::Equal), 0.0, 2),
+            4096,
+            vec![
+                sim(Main, 12, 100, 2, 1.0),
+                FOp::TakeEstimate(Main),
+                sim(Main, 13, 100, 3, 1.0),
+                FOp::TakeEstimate(Main),
+                FOp::TakeEstimate(Main),
+                sim(Main, 14, 100, 6, 3.0),
+                FOp::Update(Main),
+            ],
+        ),
+        // Forks merged both ways and the state into itself.
+        s(
+            "merges_n2",
+            2,
+            config(2, Strategy::Rule(Rule::MEqEfficient), 0.05, 2),
+            32,
+            vec![
+                sim(Main, 15, 60, 5, 1.0),
+                FOp::Fork,
+                sim(Other, 16, 60, 5, 1.0),
+                FOp::Merge(MergeKind::MainFromOther),
+                FOp::Merge(MergeKind::OtherFromMain),
+                FOp::Merge(MergeKind::MainFromItself),
+                FOp::Update(Main),
+                FOp::Fork,
+                FOp::Merge(MergeKind::MainFromOther),
             ],
         ),
     ]
