@@ -222,7 +222,9 @@ pub fn merged_forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<
 /// A [`DecayingAccumulator`] of retention `λ`: its weights finite and
 /// non-negative, the total weight at most the geometric series `1/(1 − λ)`
 /// (and the count) to rounding, the effective count `W²/W₂` between the
-/// weight (every weight is at most 1, so `W₂ ≤ W`) and the count, and the moments defined (and valid) only where a variance is.
+/// weight (every weight is at most 1, so `W₂ ≤ W`) and the count while the
+/// squared weights are normal numbers, and the moments defined (and valid)
+/// only where a variance is.
 ///
 /// Rounding: each step `W ← λW + 1` adds at most `u (λW + 1)` to the error
 /// of `W`, and the error decays by `λ` per step, so `W ≤ (1 + 2u/(1 − λ)) /
@@ -257,12 +259,22 @@ pub fn merged_decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F,
         );
     }
     // W ≤ W²/W₂ (every weight at most 1, so W₂ ≤ W) ≤ count (Cauchy–Schwarz).
+    // The squared weights decay twice as fast as the weights and reach the
+    // subnormal range first, where rounding is absolute (up to a subnormal
+    // step per operation, so after `T` steps up to `T` of them) and may
+    // flush `W₂` to zero while `W` is still positive (`effective_samples` is
+    // then 0): the bounds hold to rounding while `W₂ ≥ W²/count` is at least
+    // `(1 + T)` times the smallest normal number.
     let n = t.count() as f64;
     let margin = 1.0 + 4.0 * eps * (1.0 + steps as f64);
-    assert!(
-        ess.is_finite() && ess * margin >= w && ess <= n * margin,
-        "effective {ess:e}, weight {w:e}, count {n}"
-    );
+    assert!(ess.is_finite() && ess >= 0.0, "effective {ess:e}");
+    let smallest_normal = F::subnormal_step() / F::eps();
+    if w * w >= n * smallest_normal * (1.0 + steps as f64) {
+        assert!(
+            ess * margin >= w && ess <= n * margin,
+            "effective {ess:e}, weight {w:e}, count {n}"
+        );
+    }
     for (name, x) in [("balance mean", t.balance_mean()), ("own mean", t.own_mean())] {
         assert!(x.is_finite() && x.abs() <= F::MAX_ABS, "{name} {x:e}");
     }
