@@ -1943,6 +1943,26 @@ where
                 FOp::Update(Main),
             ],
         ),
+        // A technique the rule leaves at α = 0 (no floor) is never drawn
+        // again: its weights decay until its squared weights, then its
+        // weights underflow, and the update then waits for it (WarmingUp).
+        s(
+            "forgotten_technique_n2",
+            2,
+            config(2, Strategy::Rule(Rule::InverseVariance), 0.0, 2),
+            1,
+            (0..4)
+                .flat_map(|k| {
+                    [
+                        learn(Main, 0, one, &[one, one]),
+                        learn(Main, 1, l(f64::from(k)), &[one, one]),
+                    ]
+                })
+                .chain([FOp::Update(Main)])
+                .chain((0..5).map(|k| sim(Main, 20 + k, 255, 1, 1.0)))
+                .chain([FOp::Update(Main)])
+                .collect(),
+        ),
         // Forks merged both ways and the state into itself.
         s(
             "merges_n2",
