@@ -286,11 +286,14 @@ pub struct Pair<const N: usize, F: FuzzFloat, M: Memory<N, F>> {
     /// a merge adds the weights, so a technique's weight is bounded by this
     /// many geometric series (`oracle::merged_forgetting_allocator`).
     pub streams: [f64; 2],
+    /// The oracle's invariants of a state of this memory, given its
+    /// number of merged streams; checked after every call.
+    invariants: fn(&State<N, F, M>, f64),
     who: Who,
 }
 
 impl<const N: usize, F: FuzzFloat, M: Memory<N, F>> Pair<N, F, M> {
-    fn new(main: State<N, F, M>) -> Self {
+    fn new(main: State<N, F, M>, invariants: fn(&State<N, F, M>, f64)) -> Self {
         assert_eq!(main.samples(), [0; N]);
         assert!(main.estimate().is_none());
         assert!(!main.is_frozen());
@@ -303,8 +306,15 @@ impl<const N: usize, F: FuzzFloat, M: Memory<N, F>> Pair<N, F, M> {
             main,
             calls: Vec::new(),
             streams: [1.0; 2],
+            invariants,
             who: Who::Main,
         }
+    }
+
+    /// The invariants of both states.
+    fn check(&self) {
+        (self.invariants)(&self.main, self.streams[0]);
+        (self.invariants)(&self.fork, self.streams[1]);
     }
 
     fn state(&mut self, who: Who) -> &mut State<N, F, M> {
@@ -326,10 +336,12 @@ impl<const N: usize, F: FuzzFloat, M: Memory<N, F>> Sampler<N, F> for Pair<N, F,
     fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) {
         let r = record_checked(self.state(self.who), technique, f, pdfs);
         self.calls.push(Call::Record(r.map(F::to_bits64)));
+        self.check();
     }
     fn update(&mut self) {
         let r = update_checked(self.state(self.who));
         self.calls.push(Call::Update(r));
+        self.check();
     }
 }
 
@@ -676,17 +688,23 @@ fn run_n<const N: usize, F: FuzzFloat>(input: &ForgettingInput<F>) {
     assert!(retention > F::ZERO && retention < F::ONE || retention == F::ONE && half_life.samples() > 1 << 20);
     let never = HalfLife::new(u64::MAX).expect("u64::MAX is a half-life");
     assert_eq!(never.retention::<F>().to_bits64(), F::ONE.to_bits64());
-    let mut forgetting = Pair::new(ops::built(&input.config, |c| {
-        State::with_memory(c, Forgetting::<N, F>::new(half_life))
-    }));
+    let forgetting_invariants: fn(&State<N, F, Forgetting<N, F>>, f64) = oracle::merged_forgetting_allocator;
+    let mut forgetting = Pair::new(
+        ops::built(&input.config, |c| {
+            State::with_memory(c, Forgetting::<N, F>::new(half_life))
+        }),
+        forgetting_invariants,
+    );
     assert_eq!(forgetting.main.memory().half_life(), half_life);
     assert_eq!(forgetting.main.memory().retention().to_bits64(), retention.to_bits64());
-    let mut twin = Pair::new(ops::built(&input.config, |c| {
-        State::with_memory(c, Forgetting::<N, F>::new(never))
-    }));
-    let mut plain = Pair::new(ops::built(&input.config, |c| {
-        State::with_memory(c, Cumulative::<N, F>::new())
-    }));
+    let mut twin = Pair::new(
+        ops::built(&input.config, |c| State::with_memory(c, Forgetting::<N, F>::new(never))),
+        forgetting_invariants,
+    );
+    let mut plain = Pair::new(
+        ops::built(&input.config, |c| State::with_memory(c, Cumulative::<N, F>::new())),
+        |s, _| oracle::allocator(s),
+    );
     // Counts up to 2^digits (2^53, 2^24 for f32) are exact in the float
     // type; beyond, `Forgetting`'s weight `W + 1` rounds where `Cumulative`'s
     // count does not, and never forgetting differs from it by an ulp
@@ -710,13 +728,9 @@ fn run_n<const N: usize, F: FuzzFloat>(input: &ForgettingInput<F>) {
         ]
         .into_iter()
         .all(|samples| total(samples) <= exact);
-        for p in [&forgetting, &twin] {
-            oracle::merged_forgetting_allocator(&p.main, p.streams[0]);
-            oracle::merged_forgetting_allocator(&p.fork, p.streams[1]);
-        }
-        for s in [&plain.main, &plain.fork] {
-            oracle::allocator(s);
-        }
+        forgetting.check();
+        twin.check();
+        plain.check();
         if !twins_exact {
             continue;
         }
