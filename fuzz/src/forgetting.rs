@@ -17,8 +17,9 @@
 //!   `oracle::forgetting_allocator` for the two that forget (α on the
 //!   simplex and above the floor, each technique's decaying accumulator
 //!   valid for its retention: weights finite and at most the geometric
-//!   series, the effective count between the weight and the count, the
-//!   moments valid where defined), `oracle::allocator` for the cumulative one.
+//!   series, the effective count between the weight and the count while
+//!   the squared weights are normal, the moments valid where defined),
+//!   `oracle::allocator` for the cumulative one.
 //!   After merges the weight bound is the series times the number of
 //!   streams merged (`oracle::merged_forgetting_allocator`), since `merge`
 //!   adds the weights (FUZZING.md, Findings);
@@ -35,12 +36,17 @@
 //!   memory's moments under a rule, a valid α with nothing else changed under
 //!   the sample-driven strategies, `WarmingUp` exactly below the warm-up;
 //! * `take_estimate` returns the estimate and empties the estimator, and
-//!   nothing else moves; `merge` adds the counts (saturating at the count
-//!   type's limit) and combines the estimates as `RunningMoments::merged`;
+//!   nothing else moves; `merge` adds the counts and combines the estimates
+//!   as `RunningMoments::merged` (merges that would take a count beyond the
+//!   count type's limit are not run: an open finding);
 //! * the never-forgetting pair and the cumulative pair give the same result
 //!   for every call (each `Ok`/`Err`, each contribution's bits, each
 //!   `Update`, each estimate taken) and, after every operation, the same α,
-//!   counts, estimate and moments, bit for bit, and the same adapter.
+//!   counts, estimate and moments, bit for bit, and the same adapter, while
+//!   every count is exact in the float type (beyond, an open finding).
+//!
+//! The open findings (FUZZING.md, Findings) are where the harness stops
+//! short; each place says so.
 //!
 //! Generic over the float type: `forgetting` runs it in `f64`,
 //! `forgetting_f32` in `f32`.
