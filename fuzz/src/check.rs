@@ -10,8 +10,8 @@
 
 use crate::float::FuzzFloat;
 use misalloc::{
-    Batch, BatchControls, Error, Estimate, Estimator, Memory, Mixture, RunningEstimate, RunningMoments,
-    SampleAllocator, TechniqueMoments,
+    Batch, BatchControls, Config, Error, Estimate, Estimator, Memory, Mixture, Rule, RunningEstimate, RunningMoments,
+    SampleAllocator, TechniqueMoments, Update,
 };
 
 /// A streaming 64-bit hash (FNV-1a over words, then a final mix) of the bits
@@ -452,4 +452,33 @@ pub fn toggle_checked<const N: usize, F: FuzzFloat, E: Estimator<N, F>, M: Memor
     let mut back = s.clone();
     flip(&mut back);
     misalloc_support::oracle::assert_same_state(&before, &back, "freeze changed more than the flag");
+}
+
+/// What `update` must have answered under `rule` on warm `moments`: `Updated`
+/// with `alpha` exactly `allocate(rule, moments, costs, floor)`, or
+/// `NoInformation` when `allocate` says so (no other error can occur on
+/// accumulated moments). Returns whether it updated.
+pub fn assert_rule_update<const N: usize, F: FuzzFloat>(
+    result: Update,
+    alpha: &[F; N],
+    rule: Rule,
+    moments: &[TechniqueMoments<F>; N],
+    config: &Config<N, F>,
+) -> bool {
+    match misalloc::allocate(rule, moments, config.costs(), config.floor()) {
+        Ok(m) => {
+            assert_eq!(result, Update::Updated);
+            assert_eq!(
+                misalloc_support::oracle::bits(alpha),
+                misalloc_support::oracle::bits(m.as_array()),
+                "update α is not allocate(...)"
+            );
+            true
+        }
+        Err(Error::NoInformation) => {
+            assert_eq!(result, Update::NoInformation);
+            false
+        }
+        Err(e) => panic!("allocate on accumulated moments {moments:?} failed with {e:?}"),
+    }
 }

@@ -35,9 +35,7 @@ use crate::input::{self, Encoder};
 use crate::ops::{self, encode_who, who, ConfigIn, MergeKind, Who};
 use crate::rng::SplitMix;
 use arbitrary::{Arbitrary, Result, Unstructured};
-use misalloc::{
-    allocate, Batch, CoMoments, ControlVariates, Error, Estimator, SampleAllocator, TechniqueMoments, Update,
-};
+use misalloc::{Batch, CoMoments, ControlVariates, Error, Estimator, SampleAllocator, TechniqueMoments, Update};
 use misalloc_support::oracle::{self, estimate_bits, same_control_variates};
 use rand_core::Rng;
 
@@ -634,24 +632,15 @@ pub fn update_checked<F: FuzzFloat>(s: &mut CvAllocator<F>) {
             Update::NoInformation => snap.assert_unchanged(s, "no-information update"),
             other => panic!("sample-driven update on warm moments gave {other:?}"),
         },
-        misalloc::Strategy::Rule(rule) => match allocate(rule, &moments, config.costs(), config.floor()) {
-            Ok(m) => {
-                assert_eq!(result, Update::Updated);
-                assert_eq!(
-                    oracle::bits(s.alpha()),
-                    oracle::bits(m.as_array()),
-                    "update α is not allocate(...)"
-                );
+        misalloc::Strategy::Rule(rule) => {
+            if check::assert_rule_update(result, s.alpha(), rule, &moments, config) {
                 for i in 0..N {
                     assert!(s.technique(i) == before.technique(i), "update changed accumulator {i}");
                 }
-            }
-            Err(Error::NoInformation) => {
-                assert_eq!(result, Update::NoInformation);
+            } else {
                 snap.assert_unchanged(s, "no-information update");
             }
-            Err(e) => panic!("allocate on accumulated moments {moments:?} failed with {e:?}"),
-        },
+        }
     }
 }
 

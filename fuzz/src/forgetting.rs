@@ -57,8 +57,7 @@ use crate::input::{self, first, Encoder};
 use crate::ops::{self, encode_who, who, ConfigIn, MergeKind, Sampler, Who};
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{
-    allocate, Cumulative, Error, Estimator, Forgetting, HalfLife, Memory, Mixture, RunningMoments, SampleAllocator,
-    Update,
+    Cumulative, Error, Estimator, Forgetting, HalfLife, Memory, Mixture, RunningMoments, SampleAllocator, Update,
 };
 use misalloc_support::oracle::{self, assert_same_state, estimate_bits, same_bits};
 
@@ -501,18 +500,7 @@ pub fn update_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(s: &mut Sta
     match config.strategy() {
         misalloc::Strategy::Rule(rule) if expected.is_none() => {
             let moments = core::array::from_fn(|i| before.moments(i).expect("warm"));
-            match allocate(rule, &moments, config.costs(), config.floor()) {
-                Ok(m) => {
-                    assert_eq!(result, Update::Updated);
-                    assert_eq!(
-                        oracle::bits(s.alpha()),
-                        oracle::bits(m.as_array()),
-                        "update α is not allocate(...)"
-                    );
-                }
-                Err(Error::NoInformation) => assert_eq!(result, Update::NoInformation),
-                Err(e) => panic!("allocate on the memory's moments {moments:?} failed with {e:?}"),
-            }
+            check::assert_rule_update(result, s.alpha(), rule, &moments, config);
         }
         misalloc::Strategy::Optimal | misalloc::Strategy::KleissPittau if result == Update::Updated => {
             let again = s.clone();
