@@ -43,7 +43,8 @@
 //!   for every call (each `Ok`/`Err`, each contribution's bits, each
 //!   `Update`, each estimate taken) and, after every operation, the same α,
 //!   counts, estimate and moments, bit for bit, and the same adapter, while
-//!   every count is exact in the float type (beyond, an open finding).
+//!   every count is exact in the float type and at most `u32::MAX` (beyond,
+//!   two open findings).
 //!
 //! The open findings (FUZZING.md, Findings) are where the harness stops
 //! short; each place says so.
@@ -701,10 +702,12 @@ fn run_n<const N: usize, F: FuzzFloat>(input: &ForgettingInput<F>) {
     );
     // Counts up to 2^digits (2^53, 2^24 for f32) are exact in the float
     // type; beyond, `Forgetting`'s weight `W + 1` rounds where `Cumulative`'s
-    // count does not, and never forgetting differs from it by an ulp
-    // (FUZZING.md, Findings; open): the twins are compared while every
-    // state's total count is within that range.
-    let exact = (2.0 / F::eps()) as u64;
+    // count does not, and never forgetting differs from it by an ulp; and
+    // `Forgetting`'s weight remembered, which `Strategy::Optimal`'s schedule
+    // reads, saturates at `u32::MAX` where `Cumulative`'s sum of counts does
+    // not (FUZZING.md, Findings; both open): the twins are compared while
+    // every state's total count is within both ranges.
+    let exact = ((2.0 / F::eps()) as u64).min(u64::from(u32::MAX));
     let mut twins_exact = true;
     for op in &input.ops {
         for p in [&mut forgetting.calls, &mut twin.calls, &mut plain.calls] {
