@@ -205,7 +205,9 @@ pub fn merged_forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<
     mixture(s.mixture(), config.floor());
     let retention = s.memory().retention();
     assert!(retention > F::ZERO && retention <= F::ONE, "retention {retention:e}");
-    let steps = s.samples().iter().sum::<u64>();
+    // The steps of the stream, saturating (merges can take every count near
+    // `u64::MAX`).
+    let steps = s.samples().iter().fold(0u64, |t, &n| t.saturating_add(n));
     for (i, n) in s.samples().iter().enumerate() {
         let t = s.technique(i).expect("technique in range");
         assert_eq!(t.count(), *n);
