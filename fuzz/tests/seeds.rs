@@ -24,6 +24,8 @@ fn debug_of(target: &str, bytes: &[u8]) -> String {
         "control_variates" => d::<misalloc_fuzz::control_variates::ControlVariatesInput>(bytes),
         "control_variates_f32" => d::<misalloc_fuzz::control_variates::ControlVariatesInput<f32>>(bytes),
         "c_api" => d::<misalloc_fuzz::c_api::CApiInput>(bytes),
+        "forgetting" => d::<misalloc_fuzz::forgetting::ForgettingInput>(bytes),
+        "forgetting_f32" => d::<misalloc_fuzz::forgetting::ForgettingInput<f32>>(bytes),
         t => panic!("unknown target {t}"),
     }
 }

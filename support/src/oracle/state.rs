@@ -188,16 +188,30 @@ pub fn allocator_with<const N: usize, F: OracleFloat, E: Estimator<N, F>>(s: &Sa
 pub fn forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
     s: &SampleAllocator<N, F, E, Forgetting<N, F>>,
 ) {
+    merged_forgetting_allocator(s, 1.0);
+}
+
+/// [`forgetting_allocator`] for a state that merges may have combined from
+/// up to `streams` streams (1 for a state that never merged; a merge adds the
+/// two states' figures): `SampleAllocator::merge` adds the weights of the two
+/// states, so each technique's weight is then bounded by `streams` times the
+/// geometric series, not by the series ([`merged_decaying`]).
+pub fn merged_forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
+    s: &SampleAllocator<N, F, E, Forgetting<N, F>>,
+    streams: f64,
+) {
     let config = s.config();
     assert!(config.validate().is_ok(), "a live state holds an invalid config");
     mixture(s.mixture(), config.floor());
     let retention = s.memory().retention();
     assert!(retention > F::ZERO && retention <= F::ONE, "retention {retention:e}");
-    let steps = s.samples().iter().sum::<u64>();
+    // The steps of the stream, saturating (merges can take every count near
+    // `u64::MAX`).
+    let steps = s.samples().iter().fold(0u64, |t, &n| t.saturating_add(n));
     for (i, n) in s.samples().iter().enumerate() {
         let t = s.technique(i).expect("technique in range");
         assert_eq!(t.count(), *n);
-        decaying(t, retention, steps);
+        merged_decaying(t, retention, steps, streams);
         assert_eq!(s.moments(i), t.moments());
     }
     assert!(s.technique(N).is_none());
@@ -208,16 +222,24 @@ pub fn forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<N, F>>(
 }
 
 /// A [`DecayingAccumulator`] of retention `λ`: its weights finite and
-/// non-negative, the total weight at most the count to rounding (and, for a
-/// state that merged none, at most `1/(1 − λ)`; merged states add their
-/// weights, so that bound is not an invariant), the effective count `W²/W₂` between the
-/// weight (every weight is at most 1, so `W₂ ≤ W`) and the count, and the moments defined (and valid) only where a variance is.
+/// non-negative, the total weight at most the geometric series `1/(1 − λ)`
+/// (and the count) to rounding, the effective count `W²/W₂` between the
+/// weight (every weight is at most 1, so `W₂ ≤ W`) and the count while the
+/// squared weights are normal numbers, and the moments defined (and valid)
+/// only where a variance is.
 ///
 /// Rounding: `W` and `W₂` are each within `T ε` relative after `T` steps of
 /// the stream (`steps`: a rounded multiplication per step, an addition per
 /// own sample), so `W²/W₂` is within `(3T + 1) ε`; its bounds are checked
 /// with `4(1 + T) ε`.
 pub fn decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F, steps: u64) {
+    merged_decaying(t, retention, steps, 1.0);
+}
+
+/// [`decaying`] for an accumulator merged from up to `streams` streams: the
+/// weight at most `streams / (1 − λ)` (each stream's at most the series,
+/// and a merge adds them), with the same relative margin.
+pub fn merged_decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F, steps: u64, streams: f64) {
     let (w, ess) = (t.weight().to_f64(), t.effective_samples().to_f64());
     let eps = F::EPSILON.to_f64();
     assert!(w.is_finite() && w >= 0.0, "weight {w:e}");
@@ -226,14 +248,32 @@ pub fn decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F, steps:
         "weight {w:e} above the count {}",
         t.count()
     );
-    assert!(retention > F::ZERO && retention <= F::ONE);
+    let lambda = retention.to_f64();
+    if lambda < 1.0 {
+        let series = 1.0 / (1.0 - lambda);
+        let bound = streams * series;
+        assert!(
+            w <= bound * (1.0 + 4.0 * eps * bound),
+            "weight {w:e} above {streams} × 1/(1 − λ) = {bound:e}"
+        );
+    }
     // W ≤ W²/W₂ (every weight at most 1, so W₂ ≤ W) ≤ count (Cauchy–Schwarz).
+    // The squared weights decay twice as fast as the weights and reach the
+    // subnormal range first, where rounding is absolute (up to a subnormal
+    // step per operation, so after `T` steps up to `T` of them) and may
+    // flush `W₂` to zero while `W` is still positive (`effective_samples` is
+    // then 0): the bounds hold to rounding while `W₂ ≥ W²/count` is at least
+    // `(1 + T)` times the smallest normal number.
     let n = t.count() as f64;
     let margin = 1.0 + 4.0 * eps * (1.0 + steps as f64);
-    assert!(
-        ess.is_finite() && ess * margin >= w && ess <= n * margin,
-        "effective {ess:e}, weight {w:e}, count {n}"
-    );
+    assert!(ess.is_finite() && ess >= 0.0, "effective {ess:e}");
+    let smallest_normal = F::subnormal_step() / F::eps();
+    if w * w >= n * smallest_normal * (1.0 + steps as f64) {
+        assert!(
+            ess * margin >= w && ess <= n * margin,
+            "effective {ess:e}, weight {w:e}, count {n}"
+        );
+    }
     for (name, x) in [("balance mean", t.balance_mean()), ("own mean", t.own_mean())] {
         assert!(x.is_finite() && x.abs() <= F::MAX_ABS, "{name} {x:e}");
     }

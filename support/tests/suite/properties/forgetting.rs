@@ -6,7 +6,7 @@
 //!   bit for bit, under any stream of valid and invalid samples, updates,
 //!   frame estimates and merges.
 //! * States: after any stream every invariant of the oracle holds
-//!   (`oracle::forgetting_allocator`), every refused call left the state
+//!   (`oracle::merged_forgetting_allocator`), every refused call left the state
 //!   bit for bit as it was, and a state merged with a copy of itself has
 //!   every weight doubled and every mean unchanged.
 //! * Exactness: the weights, the weighted means and the weighted variance
@@ -108,6 +108,8 @@ fn forgetting_stream_is_valid_and_atomic<const N: usize, F: TestFloat>(
     ops: &[Op<F>],
 ) -> Result<(), TestCaseError> {
     let mut mis = SampleAllocator::with_memory(config, Forgetting::<N, F>::new(half_life)).unwrap();
+    // How many streams the state's weights are a sum of (a merge adds them).
+    let mut streams = 1.0;
     for op in ops {
         let before = mis.clone();
         let refused = match *op {
@@ -135,6 +137,7 @@ fn forgetting_stream_is_valid_and_atomic<const N: usize, F: TestFloat>(
                 match mis.merge(&copy) {
                     // Weights double, each technique's moments stay (to rounding).
                     Ok(()) => {
+                        streams *= 2.0;
                         for i in 0..N {
                             let (after, was) = (mis.technique(i).unwrap(), before.technique(i).unwrap());
                             prop_assert_eq!(after.weight(), was.weight() + was.weight());
@@ -149,7 +152,7 @@ fn forgetting_stream_is_valid_and_atomic<const N: usize, F: TestFloat>(
         if refused {
             assert_same_state(&before, &mis, "a refused sample");
         }
-        oracle::forgetting_allocator(&mis);
+        oracle::merged_forgetting_allocator(&mis, streams);
     }
     Ok(())
 }
