@@ -25,10 +25,10 @@ use crate::moments::TechniqueMoments;
 /// ```
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct RunningMoments<F: Float = f64> {
-    count: F::Count,
-    mean: F,
-    sum_sq_dev: F,
-    carry: F::Carry,
+    pub(crate) count: F::Count,
+    pub(crate) mean: F,
+    pub(crate) sum_sq_dev: F,
+    pub(crate) carry: F::Carry,
 }
 
 impl<F: Float> RunningMoments<F> {
@@ -347,5 +347,25 @@ impl<F: Float> TechniqueAccumulator<F> {
             second_moment: own.mean_square()?,
             variance: own.variance()?,
         })
+    }
+}
+
+impl<F: Float> TechniqueAccumulator<F> {
+    /// An accumulator of `count` samples with the given means and sums of
+    /// squared deviations of its two streams, unchecked: for a checkpoint
+    /// that has checked them.
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_parts(count: F::Count, balance: (F, F), own: (F, F)) -> Self {
+        TechniqueAccumulator {
+            count,
+            eq: Deviations {
+                mean: balance.0,
+                sum_sq_dev: balance.1,
+            },
+            own: Deviations {
+                mean: own.0,
+                sum_sq_dev: own.1,
+            },
+        }
     }
 }

@@ -46,10 +46,10 @@ use crate::strategy::Strategy;
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Adapter<const N: usize, F: Float = f64> {
-    window: [F; N],
-    window_count: u16,
-    fresh: bool,
-    frozen: bool,
+    pub(crate) window: [F; N],
+    pub(crate) window_count: u16,
+    pub(crate) fresh: bool,
+    pub(crate) frozen: bool,
 }
 
 impl<const N: usize, F: Float> Adapter<N, F> {

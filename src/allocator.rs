@@ -17,6 +17,7 @@ use crate::selection::{select, select_rng};
 
 /// What [`SampleAllocator::update`] did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Update {
     /// `α` was recomputed by the rule (it may come out unchanged).
     Updated,
@@ -70,11 +71,11 @@ pub struct SampleAllocator<
     E: Estimator<N, F> = RunningMoments<F>,
     M: Memory<N, F> = Cumulative<N, F>,
 > {
-    config: Config<N, F>,
-    techniques: M,
-    mixture: Mixture<N, F>,
-    estimator: E,
-    adapter: Adapter<N, F>,
+    pub(crate) config: Config<N, F>,
+    pub(crate) techniques: M,
+    pub(crate) mixture: Mixture<N, F>,
+    pub(crate) estimator: E,
+    pub(crate) adapter: Adapter<N, F>,
 }
 
 impl<const N: usize, F: Float> SampleAllocator<N, F> {

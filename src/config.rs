@@ -81,10 +81,10 @@ impl TryFrom<u64> for Warmup {
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config<const N: usize, F: Float = f64> {
-    strategy: Strategy,
-    costs: [F; N],
-    floor: F,
-    warmup: Warmup,
+    pub(crate) strategy: Strategy,
+    pub(crate) costs: [F; N],
+    pub(crate) floor: F,
+    pub(crate) warmup: Warmup,
 }
 
 impl<const N: usize, F: Float> Config<N, F> {

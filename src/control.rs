@@ -45,10 +45,10 @@ use crate::sample::bounded;
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControlVariates<const N: usize, F: Float = f64> {
-    y: RunningMoments<F>,
-    z_mean: [F; N],
-    z_sum_sq_dev: [[F; N]; N],
-    zy_sum_dev: [F; N],
+    pub(crate) y: RunningMoments<F>,
+    pub(crate) z_mean: [F; N],
+    pub(crate) z_sum_sq_dev: [[F; N]; N],
+    pub(crate) zy_sum_dev: [F; N],
 }
 
 impl<const N: usize, F: Float> Default for ControlVariates<N, F> {

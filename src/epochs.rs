@@ -58,12 +58,12 @@ pub const FIRST_EPOCH: u64 = 128;
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrecisionWeighted<F: Float = f64> {
-    open: RunningMoments<F>,
-    closed: F::Count,
-    mean: F,
-    variance: F,
-    weight: F,
-    lag: F,
+    pub(crate) open: RunningMoments<F>,
+    pub(crate) closed: F::Count,
+    pub(crate) mean: F,
+    pub(crate) variance: F,
+    pub(crate) weight: F,
+    pub(crate) lag: F,
 }
 
 impl<F: Float> Default for PrecisionWeighted<F> {

@@ -7,6 +7,7 @@ use core::fmt;
 /// Every fallible operation of the crate returns `Result<_, Error>` and, on
 /// `Err`, leaves the state it was called on exactly as it was (bit for bit).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum Error {
     /// A technique index was not below the technique count `N`.
@@ -85,6 +86,27 @@ pub enum Error {
     InvalidEstimate,
     /// A half-life of zero samples ([`crate::HalfLife::new`]).
     InvalidHalfLife,
+    /// A checkpoint (the `serde` feature) holds a state that no run of the
+    /// crate can reach: a NaN or infinite moment, a negative count or sum of
+    /// squares, `α` off the simplex or below the floor, counts that disagree,
+    /// an invalid configuration, or a checkpoint of another state type or
+    /// float type. `what` names the field or check.
+    InvalidCheckpoint {
+        /// The field or check that failed, e.g. `"alpha"`, `"sum_sq_dev"`.
+        what: &'static str,
+    },
+    /// A checkpoint of a format version this build of the crate does not read.
+    UnsupportedVersion {
+        /// The version the checkpoint declares.
+        found: u32,
+    },
+    /// A checkpoint of a state with another technique count `N`.
+    TechniqueCountMismatch {
+        /// The `N` the checkpoint declares.
+        found: u32,
+        /// The `N` of the type it was decoded as.
+        expected: u32,
+    },
 }
 
 impl fmt::Display for Error {
@@ -123,6 +145,11 @@ impl fmt::Display for Error {
             }
             Error::InvalidEstimate => f.write_str("estimate is not finite or has no samples"),
             Error::InvalidHalfLife => f.write_str("half-life is zero samples"),
+            Error::InvalidCheckpoint { what } => write!(f, "checkpoint holds an invalid state ({what})"),
+            Error::UnsupportedVersion { found } => write!(f, "checkpoint format version {found} is not supported"),
+            Error::TechniqueCountMismatch { found, expected } => {
+                write!(f, "checkpoint of {found} techniques decoded as a state of {expected}")
+            }
         }
     }
 }

@@ -10,6 +10,7 @@ use crate::sample::{bounded, check, CheckedSample};
 
 /// An estimate of `μ = ∫ f` with its standard error.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Estimate<F = f64> {
     /// The estimate of `μ`.
     pub value: F,
@@ -107,10 +108,10 @@ pub fn one_sample_balance<const N: usize, F: Float>(
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Batch<const N: usize, F: Float = f64, C: BatchControls<N, F> = NoControlVariates> {
-    planned: [u32; N],
-    balance: [RunningMoments<F>; N],
-    equal_weights: [RunningMoments<F>; N],
-    controls: C,
+    pub(crate) planned: [u32; N],
+    pub(crate) balance: [RunningMoments<F>; N],
+    pub(crate) equal_weights: [RunningMoments<F>; N],
+    pub(crate) controls: C,
 }
 
 /// What a [`Batch`] keeps beside its per-technique streams: nothing
@@ -355,10 +356,10 @@ fn stratified<const N: usize, F: Float>(strata: &[RunningMoments<F>; N]) -> Resu
 /// ```
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct RunningEstimate<F = f64> {
-    samples: u64,
-    weighted_sum: F,
-    weighted_variance: F,
-    batches: u64,
+    pub(crate) samples: u64,
+    pub(crate) weighted_sum: F,
+    pub(crate) weighted_variance: F,
+    pub(crate) batches: u64,
 }
 
 impl<F: Float> RunningEstimate<F> {

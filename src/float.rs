@@ -61,6 +61,27 @@ pub(crate) mod sealed {
     use crate::exact::ExactLayout;
     use crate::selection::UniformBits;
 
+    /// With the `serde` feature, what a checkpoint needs of the float type
+    /// ([`crate::checkpoint`]); without it, nothing.
+    #[cfg(feature = "serde")]
+    pub use crate::checkpoint::StoredFloat as MaybeStored;
+    /// Without the `serde` feature, nothing.
+    #[cfg(not(feature = "serde"))]
+    pub trait MaybeStored {}
+    #[cfg(not(feature = "serde"))]
+    impl<T> MaybeStored for T {}
+
+    /// With the `defmt` feature, `defmt::Format`; without it, nothing.
+    #[cfg(feature = "defmt")]
+    pub trait MaybeFormat: defmt::Format {}
+    #[cfg(feature = "defmt")]
+    impl<T: defmt::Format> MaybeFormat for T {}
+    /// Without the `defmt` feature, nothing.
+    #[cfg(not(feature = "defmt"))]
+    pub trait MaybeFormat {}
+    #[cfg(not(feature = "defmt"))]
+    impl<T> MaybeFormat for T {}
+
     /// The arithmetic the crate needs of a float type; unnameable outside the
     /// crate, so [`super::Float`] is sealed.
     pub trait Real:
@@ -81,6 +102,8 @@ pub(crate) mod sealed {
         + Compensated
         + UniformBits
         + ExactLayout
+        + MaybeStored
+        + MaybeFormat
     {
         /// The sample count of an accumulator: `u64` for `f64`, `u32` for `f32`
         /// (an `f32` state counts at most `2^32 − 1` samples per stream, then

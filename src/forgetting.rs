@@ -65,13 +65,13 @@ impl HalfLife {
 /// `S/W + mean²`. With `λ = 1` each is the unweighted formula, bit for bit.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct DecayingAccumulator<F: Float = f64> {
-    count: F::Count,
-    weight: F,
-    square_weight: F,
-    mean_eq: F,
-    sum_sq_dev_eq: F,
-    mean_own: F,
-    sum_sq_dev_own: F,
+    pub(crate) count: F::Count,
+    pub(crate) weight: F,
+    pub(crate) square_weight: F,
+    pub(crate) mean_eq: F,
+    pub(crate) sum_sq_dev_eq: F,
+    pub(crate) mean_own: F,
+    pub(crate) sum_sq_dev_own: F,
 }
 
 impl<F: Float> DecayingAccumulator<F> {
@@ -270,9 +270,9 @@ fn checked<F: Float>(mean: F, sum_sq_dev: F) -> Result<(F, F), Error> {
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Forgetting<const N: usize, F: Float = f64> {
-    techniques: [DecayingAccumulator<F>; N],
-    half_life: HalfLife,
-    retention: F,
+    pub(crate) techniques: [DecayingAccumulator<F>; N],
+    pub(crate) half_life: HalfLife,
+    pub(crate) retention: F,
 }
 
 impl<const N: usize, F: Float> Forgetting<N, F> {

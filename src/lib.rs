@@ -81,6 +81,8 @@ mod accumulator;
 mod adapter;
 mod allocator;
 mod budget;
+#[cfg(feature = "serde")]
+pub mod checkpoint;
 mod config;
 mod control;
 mod density;

@@ -77,7 +77,7 @@ pub(crate) mod sealed {
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cumulative<const N: usize, F: Float = f64> {
-    techniques: [TechniqueAccumulator<F>; N],
+    pub(crate) techniques: [TechniqueAccumulator<F>; N],
 }
 
 impl<const N: usize, F: Float> Cumulative<N, F> {

@@ -20,7 +20,7 @@ use crate::float::Float;
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mixture<const N: usize, F: Float = f64> {
-    alpha: [F; N],
+    pub(crate) alpha: [F; N],
 }
 
 impl<const N: usize, F: Float> Mixture<N, F> {

@@ -35,6 +35,7 @@ use crate::moments::TechniqueMoments;
 ///   `f`, and otherwise only as far as the floor protects the part a favoured
 ///   technique misses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Rule {
     /// `w_i = 1`.
     Equal,

@@ -38,9 +38,9 @@ use crate::mixture::Mixture;
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct TechniqueSequence<const N: usize, F: Float = f64> {
-    mixture: Mixture<N, F>,
-    counts: [u64; N],
-    steps: u64,
+    pub(crate) mixture: Mixture<N, F>,
+    pub(crate) counts: [u64; N],
+    pub(crate) steps: u64,
 }
 
 impl<const N: usize, F: Float> TechniqueSequence<N, F> {

@@ -24,6 +24,7 @@ use crate::rules::Rule;
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Strategy {
     /// A closed-form rule of the moments.
     Rule(Rule),

@@ -24,6 +24,8 @@ pub mod oracle;
 #[cfg(feature = "std")]
 mod par;
 #[cfg(feature = "std")]
+pub mod resume;
+#[cfg(feature = "std")]
 pub mod spec;
 #[cfg(feature = "std")]
 pub mod stats;

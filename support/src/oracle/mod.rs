@@ -44,5 +44,5 @@ pub use laws::{
 pub use same::{assert_same, assert_same_state, bits, estimate_bits, same_bits};
 pub use state::{
     allocator, allocator_with, decaying, estimate, floor_valid, forgetting_allocator, mixture, moments_valid, running,
-    simplex_tolerance, technique, SUM_ULPS,
+    simplex_tolerance, technique, ValidEstimator, ValidState, SUM_ULPS,
 };

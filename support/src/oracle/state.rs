@@ -4,8 +4,8 @@
 
 use super::float::{lit, OracleFloat};
 use misalloc::{
-    DecayingAccumulator, Estimate, Estimator, Forgetting, Mixture, RunningMoments, SampleAllocator,
-    TechniqueAccumulator, TechniqueMoments,
+    ControlVariates, DecayingAccumulator, Estimate, Estimator, Forgetting, Mixture, PrecisionWeighted, RunningMoments,
+    SampleAllocator, TechniqueAccumulator, TechniqueMoments,
 };
 
 /// The simplex tolerance: `|Σ α − 1| ≤ SUM_ULPS · N · ε`, with `Σ α` summed in
@@ -243,5 +243,54 @@ pub fn decaying<F: OracleFloat>(t: &DecayingAccumulator<F>, retention: F, steps:
             assert!(w > 0.0);
             moments_valid(&m);
         }
+    }
+}
+
+/// Every invariant of an estimator's state: [`running`] for the plain mean,
+/// [`super::control_variates`], [`super::precision_weighted`].
+pub trait ValidEstimator<const N: usize, F: OracleFloat>: Estimator<N, F> {
+    /// Panics with what fails.
+    fn check_invariants(&self);
+}
+
+impl<const N: usize, F: OracleFloat> ValidEstimator<N, F> for RunningMoments<F> {
+    fn check_invariants(&self) {
+        running(self);
+    }
+}
+
+impl<const N: usize, F: OracleFloat> ValidEstimator<N, F> for ControlVariates<N, F> {
+    fn check_invariants(&self) {
+        super::control_variates(self);
+    }
+}
+
+impl<const N: usize, F: OracleFloat> ValidEstimator<N, F> for PrecisionWeighted<F> {
+    fn check_invariants(&self) {
+        super::precision_weighted::<N, F>(self);
+    }
+}
+
+/// Every invariant of a [`SampleAllocator`] whatever its estimator and
+/// memory: [`allocator_with`] or [`forgetting_allocator`], and the
+/// estimator's ([`ValidEstimator`]).
+pub trait ValidState {
+    /// Panics with what fails.
+    fn check_invariants(&self);
+}
+
+impl<const N: usize, F: OracleFloat, E: ValidEstimator<N, F>> ValidState for SampleAllocator<N, F, E> {
+    fn check_invariants(&self) {
+        allocator_with(self);
+        self.estimator().check_invariants();
+    }
+}
+
+impl<const N: usize, F: OracleFloat, E: ValidEstimator<N, F>> ValidState
+    for SampleAllocator<N, F, E, Forgetting<N, F>>
+{
+    fn check_invariants(&self) {
+        forgetting_allocator(self);
+        self.estimator().check_invariants();
     }
 }

@@ -12,6 +12,7 @@ mod macros;
 
 mod bad_input;
 mod budget_exact;
+mod checkpoint;
 mod cross_target;
 mod float_range;
 mod float_types;

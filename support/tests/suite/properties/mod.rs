@@ -40,7 +40,7 @@ const EPS: f64 = f64::EPSILON;
 /// one, and failures persisted in `file` (proptest's own default would look
 /// for the `lib.rs` or `main.rs` above the source file) unless persistence was
 /// disabled.
-fn config_persisting_to(file: &'static str) -> ProptestConfig {
+pub(crate) fn config_persisting_to(file: &'static str) -> ProptestConfig {
     let default = ProptestConfig::default();
     let rng_seed = match default.rng_seed {
         RngSeed::Random => RngSeed::Fixed(0x6d69_7361_6c6c_6f63),
