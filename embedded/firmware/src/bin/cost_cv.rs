@@ -206,7 +206,13 @@ fn measure_forgetting<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fm
             },
             touch,
         );
-        writeln!(out, "{} record forgetting {:?}: {:.0} instructions", F::NAME, strategy, record)?;
+        writeln!(
+            out,
+            "{} record forgetting {:?}: {:.0} instructions",
+            F::NAME,
+            strategy,
+            record
+        )?;
         let update = clock.per_op(
             UPDATE_REPS,
             |_| {
@@ -220,7 +226,13 @@ fn measure_forgetting<W: Write, F: Real>(out: &mut W, clock: &Clock) -> core::fm
                 black_box(&copy);
             },
         );
-        writeln!(out, "{} update forgetting {:?}: {:.0} instructions", F::NAME, strategy, update)?;
+        writeln!(
+            out,
+            "{} update forgetting {:?}: {:.0} instructions",
+            F::NAME,
+            strategy,
+            update
+        )?;
     }
     Ok(())
 }
