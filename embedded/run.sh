@@ -202,6 +202,16 @@ while IFS= read -r row; do
 done < <(bash "$here/worst-bounds.sh" formulas "$here/worst-bounds.txt")
 echo "EMBEDDED.md's bound table is worst-bounds.txt's"
 
+step "defmt: a firmware that logs an Error and a state with the library's defmt::Format (--features defmt)"
+# Its own build, so that no other binary changes. DEFMT_LOG=info keeps the
+# info! lines (defmt's default level is error). The frames are binary;
+# defmt-print -e "$out/defmt_log" decodes them (not installed here).
+DEFMT_LOG=info cargo build -q --release -p firmware --features defmt --bin defmt_log
+qemu -kernel "$out/defmt_log" >"$report/defmt.bin" || fail "defmt_log firmware exited non-zero"
+defmt_bytes=$(wc -c <"$report/defmt.bin")
+[ "$defmt_bytes" -gt 0 ] || fail "defmt_log wrote no defmt frames"
+echo "defmt_log: exited cleanly, $defmt_bytes bytes of defmt frames"
+
 step "budgets"
 status=0
 check() { # name value budget

@@ -18,6 +18,7 @@ use crate::selection::{select, select_rng};
 /// What [`SampleAllocator::update`] did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Update {
     /// `α` was recomputed by the rule (it may come out unchanged).
     Updated,

@@ -21,6 +21,7 @@ pub const DEFAULT_FLOOR_MASS: f64 = 0.1;
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Warmup(u16);
 
 impl Warmup {

@@ -11,6 +11,7 @@ use crate::sample::{bounded, check, CheckedSample};
 /// An estimate of `μ = ∫ f` with its standard error.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Estimate<F = f64> {
     /// The estimate of `μ`.
     pub value: F,
@@ -121,6 +122,7 @@ pub trait BatchControls<const N: usize, F: Float>: BatchObserve<N, F> + Clone + 
 
 /// A [`Batch`] without control variates: no state, no work.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct NoControlVariates;
 
 impl<const N: usize, F: Float> BatchObserve<N, F> for NoControlVariates {

@@ -17,6 +17,7 @@ use crate::moments::TechniqueMoments;
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct HalfLife(u64);
 
 impl HalfLife {

@@ -93,6 +93,8 @@ mod estimators;
 mod exact;
 mod float;
 mod forgetting;
+#[cfg(feature = "defmt")]
+mod format;
 #[doc = include_str!("mathematics.md")]
 pub mod mathematics {}
 mod memory;

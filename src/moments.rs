@@ -18,6 +18,7 @@
 /// `mu_eq` and `mu` must be `≥ 0`; `+∞` is allowed and means what its limit
 /// means (an infinite second moment gives zero weight under `1/m²`).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TechniqueMoments<F = f64> {
     /// `μ_i,eq`, the mean of `f/S` under `p_i`.
     pub mu_eq: F,

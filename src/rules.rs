@@ -36,6 +36,7 @@ use crate::moments::TechniqueMoments;
 ///   technique misses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Rule {
     /// `w_i = 1`.
     Equal,

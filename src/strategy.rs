@@ -25,6 +25,7 @@ use crate::rules::Rule;
 /// ```
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Strategy {
     /// A closed-form rule of the moments.
     Rule(Rule),

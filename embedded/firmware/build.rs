@@ -6,5 +6,9 @@ fn main() {
     fs::copy("../memory.x", out.join("memory.x")).unwrap();
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=../memory.x");
+    // defmt's linker script, for the binary that logs with it.
+    if env::var_os("CARGO_FEATURE_DEFMT").is_some() {
+        println!("cargo:rustc-link-arg-bin=defmt_log=-Tdefmt.x");
+    }
     println!("cargo:rerun-if-changed=build.rs");
 }
