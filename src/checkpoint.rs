@@ -556,7 +556,7 @@ pub struct DecayingStored<F: Float> {
 impl<F: Float> DecayingAccumulator<F> {
     /// The accumulator of stored fields, checked as one in a stream of
     /// `steps` samples (every technique's): weights finite and non-negative,
-    /// the total weight at most the count and the effective count `W²/W₂`
+    /// the total weight at most the count, `W₂ ≤ W`, the effective count `W²/W₂`
     /// between the weight and the count (within `4(1 + steps) ε`, the
     /// rounding of `steps` decays), means finite and at most `MAX_ABS`, sums
     /// of squared deviations in `[0, MAX / 2]`, every field `+0` when empty,
@@ -599,6 +599,9 @@ impl<F: Float> DecayingAccumulator<F> {
         );
         let (w, ess) = (s.weight.into_f64(), t.effective_samples().into_f64());
         require(w <= n * margin, "weight")?;
+        // Every weight is at most 1, so W₂ ≤ W (which the effective count's
+        // bounds below do not say when W = 0).
+        require(s.square_weight.into_f64() <= w * margin, "square_weight")?;
         require(
             ess.is_finite() && ess * margin >= w && ess <= n * margin,
             "square_weight",

@@ -10,6 +10,7 @@
 //! See `FUZZING.md` at the repository root.
 
 pub mod check;
+pub mod checkpoint;
 pub mod control_variates;
 pub mod estimate;
 pub mod float;

@@ -4,6 +4,7 @@
 //! `fuzz/seeds/<target>/<name>`; `cargo test` (in `fuzz/`) checks that the
 //! committed files are exactly these and that each one runs clean.
 
+use crate::checkpoint::CheckpointInput;
 use crate::control_variates::ControlVariatesInput;
 use crate::estimate::{EstimateInput, Step};
 use crate::float::{lit, FuzzFloat};
@@ -38,7 +39,8 @@ input!(
     EstimateInput,
     MixtureInput,
     MomentsInput,
-    ControlVariatesInput
+    ControlVariatesInput,
+    CheckpointInput
 );
 input!(
     OpsInput<f32>,
@@ -46,7 +48,8 @@ input!(
     EstimateInput<f32>,
     MixtureInput<f32>,
     MomentsInput<f32>,
-    ControlVariatesInput<f32>
+    ControlVariatesInput<f32>,
+    CheckpointInput<f32>
 );
 
 fn seed(target: &'static str, name: &'static str, input: impl Input) -> Seed {
@@ -1432,6 +1435,8 @@ pub fn all() -> Vec<Seed> {
     seeds.extend(moments_seeds_f32());
     seeds.extend(control_variates_seeds::<f64>("control_variates"));
     seeds.extend(control_variates_seeds::<f32>("control_variates_f32"));
+    seeds.extend(checkpoint_seeds::<f64>("checkpoint"));
+    seeds.extend(checkpoint_seeds::<f32>("checkpoint_f32"));
     seeds
 }
 
@@ -1454,12 +1459,14 @@ pub fn run(target: &str, bytes: &[u8]) {
         "moments_f32" => crate::moments::run::<f32>(&decode(bytes)),
         "control_variates" => crate::control_variates::run::<f64>(&decode(bytes)),
         "control_variates_f32" => crate::control_variates::run::<f32>(&decode(bytes)),
+        "checkpoint" => crate::checkpoint::run::<f64>(&decode(bytes)),
+        "checkpoint_f32" => crate::checkpoint::run::<f32>(&decode(bytes)),
         other => panic!("unknown target {other}"),
     }
 }
 
 /// Every target, the `f64` ones first (`run.sh` runs them in `cargo fuzz list`'s order).
-pub const TARGETS: [&str; 12] = [
+pub const TARGETS: [&str; 14] = [
     "ops",
     "rules",
     "estimate",
@@ -1472,7 +1479,43 @@ pub const TARGETS: [&str; 12] = [
     "moments_f32",
     "control_variates",
     "control_variates_f32",
+    "checkpoint",
+    "checkpoint_f32",
 ];
+
+/// The seeds of `checkpoint` and `checkpoint_f32`: a valid checkpoint of
+/// every state type the selector names, with N = 3 and with another N,
+/// after 300 samples under one of the strategies.
+fn checkpoint_seeds<F: FuzzFloat>(target: &'static str) -> Vec<Seed>
+where
+    CheckpointInput<F>: Input,
+{
+    const NAMES: [&str; 9] = [
+        "plain_cumulative",
+        "control_variates_cumulative",
+        "precision_weighted_cumulative",
+        "plain_forgetting",
+        "control_variates_forgetting",
+        "precision_weighted_forgetting",
+        "sequence",
+        "controlled_batch",
+        "running_estimate",
+    ];
+    let mut out = Vec::new();
+    for (kind, name) in (0u8..).zip(NAMES) {
+        let strategy = misalloc::Strategy::ALL[usize::from(kind) % 8];
+        for count in [2, [0, 1, 3][usize::from(kind) % 3]] {
+            let n = crate::checkpoint::COUNTS[usize::from(count)];
+            let file: &'static str = Box::leak(format!("{name}_n{n}").into_boxed_str());
+            out.push(seed(
+                target,
+                file,
+                crate::checkpoint::valid::<F>(count, kind, strategy, 300),
+            ));
+        }
+    }
+    out
+}
 
 /// The seeds of `control_variates` and `control_variates_f32`, the same
 /// inputs in each type (constants rounded to it once; `MAX_ABS`, the

@@ -23,6 +23,8 @@ fn debug_of(target: &str, bytes: &[u8]) -> String {
         "moments_f32" => d::<misalloc_fuzz::moments::MomentsInput<f32>>(bytes),
         "control_variates" => d::<misalloc_fuzz::control_variates::ControlVariatesInput>(bytes),
         "control_variates_f32" => d::<misalloc_fuzz::control_variates::ControlVariatesInput<f32>>(bytes),
+        "checkpoint" => d::<misalloc_fuzz::checkpoint::CheckpointInput>(bytes),
+        "checkpoint_f32" => d::<misalloc_fuzz::checkpoint::CheckpointInput<f32>>(bytes),
         t => panic!("unknown target {t}"),
     }
 }
