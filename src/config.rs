@@ -21,6 +21,7 @@ pub const DEFAULT_FLOOR_MASS: f64 = 0.1;
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Warmup(u16);
 
 impl Warmup {
@@ -81,10 +82,10 @@ impl TryFrom<u64> for Warmup {
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config<const N: usize, F: Float = f64> {
-    strategy: Strategy,
-    costs: [F; N],
-    floor: F,
-    warmup: Warmup,
+    pub(crate) strategy: Strategy,
+    pub(crate) costs: [F; N],
+    pub(crate) floor: F,
+    pub(crate) warmup: Warmup,
 }
 
 impl<const N: usize, F: Float> Config<N, F> {

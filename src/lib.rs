@@ -81,6 +81,8 @@ mod accumulator;
 mod adapter;
 mod allocator;
 mod budget;
+#[cfg(feature = "serde")]
+pub mod checkpoint;
 mod config;
 mod control;
 mod density;
@@ -91,6 +93,8 @@ mod estimators;
 mod exact;
 mod float;
 mod forgetting;
+#[cfg(feature = "defmt")]
+mod format;
 #[doc = include_str!("mathematics.md")]
 pub mod mathematics {}
 mod memory;

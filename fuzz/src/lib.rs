@@ -11,6 +11,7 @@
 
 pub mod c_api;
 pub mod check;
+pub mod checkpoint;
 pub mod control_variates;
 pub mod estimate;
 pub mod float;

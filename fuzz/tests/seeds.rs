@@ -26,6 +26,8 @@ fn debug_of(target: &str, bytes: &[u8]) -> String {
         "c_api" => d::<misalloc_fuzz::c_api::CApiInput>(bytes),
         "forgetting" => d::<misalloc_fuzz::forgetting::ForgettingInput>(bytes),
         "forgetting_f32" => d::<misalloc_fuzz::forgetting::ForgettingInput<f32>>(bytes),
+        "checkpoint" => d::<misalloc_fuzz::checkpoint::CheckpointInput>(bytes),
+        "checkpoint_f32" => d::<misalloc_fuzz::checkpoint::CheckpointInput<f32>>(bytes),
         t => panic!("unknown target {t}"),
     }
 }
