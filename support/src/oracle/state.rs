@@ -312,7 +312,9 @@ impl<const N: usize, F: OracleFloat> ValidEstimator<N, F> for PrecisionWeighted<
 }
 
 /// Every invariant of a [`SampleAllocator`] whatever its estimator and
-/// memory: [`allocator_with`] or [`forgetting_allocator`], and the
+/// memory: [`allocator_with`] or, for a state of unknown history (a decoded
+/// checkpoint may hold the weights of any number of merged streams),
+/// [`merged_forgetting_allocator`] with no bound on the streams; and the
 /// estimator's ([`ValidEstimator`]).
 pub trait ValidState {
     /// Panics with what fails.
@@ -330,7 +332,7 @@ impl<const N: usize, F: OracleFloat, E: ValidEstimator<N, F>> ValidState
     for SampleAllocator<N, F, E, Forgetting<N, F>>
 {
     fn check_invariants(&self) {
-        forgetting_allocator(self);
+        merged_forgetting_allocator(self, f64::INFINITY);
         self.estimator().check_invariants();
     }
 }
