@@ -3,7 +3,7 @@
 //! three examples, through the public API of `misalloc` only.
 //!
 //! ```text
-//! cargo run --release -p paper              # full run (under 2 minutes on 2 cores)
+//! cargo run --release -p paper              # full run (about three minutes on 2 cores)
 //! cargo run --release -p paper -- --quick   # a few seconds
 //! cargo run --release -p paper -- --help    # every option
 //! ```
