@@ -4,7 +4,7 @@
 use crate::error::Error;
 use crate::float::Float;
 use crate::moments::TechniqueMoments;
-use crate::sample::CheckedSample;
+use crate::scale::rescaled;
 
 /// Running count, mean and sum of squared deviations of a stream of numbers.
 ///
@@ -172,6 +172,40 @@ impl<F: Float> RunningMoments<F> {
         Self::checked(count, mean, sum_sq_dev, F::NO_CARRY)
     }
 
+    /// The accumulator of the same values times `2^shift`: the mean times
+    /// `2^shift`, the sum of squared deviations times `2^(2·shift)`, exactly
+    /// unless a result is subnormal. What [`crate::SampleAllocator::merge`]
+    /// does to the other state's streams when the two keep their statistics
+    /// in different units ([`crate::SampleAllocator::scale_exponent`]).
+    ///
+    /// ```
+    /// use misalloc::RunningMoments;
+    /// let (mut a, mut b) = (RunningMoments::<f64>::new(), RunningMoments::<f64>::new());
+    /// for x in [1.0, 2.0, 4.0] {
+    ///     a.push(x)?;
+    ///     b.push(x * 1024.0)?;
+    /// }
+    /// assert_eq!(a.rescaled(10)?, b);
+    /// # Ok::<(), misalloc::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Overflow`] where a rescaled value leaves the range a stream
+    /// keeps (the mean beyond [`Float::MAX_ABS`], the sum beyond `MAX / 2`);
+    /// `self` is not changed.
+    pub fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        if shift == 0 {
+            return Ok(self.clone());
+        }
+        Self::checked(
+            self.count(),
+            rescaled(self.mean, 1, shift),
+            rescaled(self.sum_sq_dev, 2, shift),
+            F::rescaled_carry(self.carry, shift),
+        )
+    }
+
     fn checked(count: u64, mean: F, sum_sq_dev: F, carry: F::Carry) -> Result<Self, Error> {
         // The mean square adds `mean²` to `sum_sq_dev / n`; keeping both below
         // `MAX / 2` keeps it finite too.
@@ -213,6 +247,9 @@ pub trait Compensated: Sized {
 
     /// `(mean, sum_sq_dev)` with the carried errors folded in.
     fn settle(mean: Self, sum_sq_dev: Self, carry: Self::Carry) -> (Self, Self);
+
+    /// The carry of a stream rescaled by `2^shift` ([`crate::scale`]).
+    fn rescaled_carry(carry: Self::Carry, shift: i32) -> Self::Carry;
 }
 
 impl Compensated for f64 {
@@ -227,6 +264,7 @@ impl Compensated for f64 {
     fn settle(mean: Self, sum_sq_dev: Self, (): ()) -> (Self, Self) {
         (mean, sum_sq_dev)
     }
+    fn rescaled_carry((): (), _shift: i32) {}
 }
 
 impl Compensated for f32 {
@@ -252,6 +290,15 @@ impl Compensated for f32 {
     }
     fn settle(mean: Self, sum_sq_dev: Self, [mean_error, sum_error]: [f32; 2]) -> (Self, Self) {
         (mean - mean_error, sum_sq_dev - sum_error)
+    }
+    fn rescaled_carry([mean_error, sum_error]: [f32; 2], shift: i32) -> [f32; 2] {
+        // An error too small to be normal after rescaling is lost, as a
+        // rounding of the stream's own sums would lose it.
+        let keep = |x: f32| if x.is_finite() { x } else { 0.0 };
+        [
+            keep(rescaled(mean_error, 1, shift)),
+            keep(rescaled(sum_error, 2, shift)),
+        ]
     }
 }
 
@@ -374,10 +421,10 @@ impl<F: Float> TechniqueAccumulator<F> {
     /// checks that a bounded value and a bounded mean cannot fail
     /// ([`Deviations::pushed`]).
     #[inline]
-    pub(crate) fn pushed_checked(&self, sample: &CheckedSample<F>) -> Result<Self, Error> {
+    pub(crate) fn pushed_checked(&self, f_over_sum: F, f_over_own: F) -> Result<Self, Error> {
         let (count, n) = F::next_count(self.count).ok_or(Error::Overflow)?;
-        let eq = self.eq.pushed(sample.f_over_sum, n);
-        let own = self.own.pushed(sample.f_over_own, n);
+        let eq = self.eq.pushed(f_over_sum, n);
+        let own = self.own.pushed(f_over_own, n);
         let limit = F::MAX / (F::ONE + F::ONE);
         // `≤` is false for NaN and `+∞` too.
         if eq.sum_sq_dev <= limit && own.sum_sq_dev <= limit {
@@ -397,6 +444,22 @@ impl<F: Float> TechniqueAccumulator<F> {
         let own = self.own_stream().merged(&other.own_stream())?;
         Ok(TechniqueAccumulator {
             count: own.count,
+            eq: Deviations::of(eq),
+            own: Deviations::of(own),
+        })
+    }
+
+    /// The accumulator of the same samples with `f` times `2^shift`
+    /// ([`RunningMoments::rescaled`], for both streams).
+    ///
+    /// # Errors
+    ///
+    /// Those of [`RunningMoments::rescaled`], for either stream.
+    pub fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        let eq = self.balance_stream().rescaled(shift)?;
+        let own = self.own_stream().rescaled(shift)?;
+        Ok(TechniqueAccumulator {
+            count: self.count,
             eq: Deviations::of(eq),
             own: Deviations::of(own),
         })
@@ -442,7 +505,6 @@ mod tests {
     use crate::error::Error;
     use crate::float::sealed::Real;
     use crate::float::Float;
-    use crate::sample::CheckedSample;
 
     /// A push as it was before the checked-sample path: the generic Welford
     /// step with no carry and the count through `u64`, then every check of
@@ -512,12 +574,7 @@ mod tests {
             for _ in 0..=(run % 50) {
                 let (s, g) = (values::<F>(&mut bits), values::<F>(&mut bits));
                 let want = reference(&a, s, g);
-                let sample = CheckedSample {
-                    technique: 0,
-                    f_over_sum: s,
-                    f_over_own: g,
-                };
-                for got in [a.pushed_checked(&sample), a.pushed(s, g)] {
+                for got in [a.pushed_checked(s, g), a.pushed(s, g)] {
                     match (&want, &got) {
                         (Ok(w), Ok(g)) => assert!(same(w, g), "{w:?} {g:?}"),
                         (w, g) => assert_eq!(w, g),
@@ -544,12 +601,7 @@ mod tests {
     fn full_count_is_refused_with_nothing_changed() {
         let mut a = TechniqueAccumulator::<f32>::new();
         a.count = u32::MAX;
-        let sample = CheckedSample {
-            technique: 0,
-            f_over_sum: 1.0,
-            f_over_own: 1.0,
-        };
-        assert_eq!(a.pushed_checked(&sample), Err(Error::Overflow));
+        assert_eq!(a.pushed_checked(1.0, 1.0), Err(Error::Overflow));
         assert_eq!(a.pushed(1.0, 1.0), Err(Error::Overflow));
         let full = RunningMoments::<f32> {
             count: u32::MAX,

@@ -13,6 +13,7 @@ use crate::moments::TechniqueMoments;
 use crate::multichannel::multichannel_step;
 use crate::optimal::{damped_optimal_step, merge_gradient, push_gradient};
 use crate::rules::allocate;
+use crate::scale::{rescaled, Scale};
 use crate::strategy::Strategy;
 
 /// How `α` adapts: whether adaptation is frozen, and the state a
@@ -44,22 +45,63 @@ use crate::strategy::Strategy;
 /// assert!(mis.adapter().window()[0] > 0.0);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
+///
+/// It also holds the unit of the state's statistics (a power of two fixed by
+/// the first sample: [`crate::SampleAllocator::scale_exponent`]), beside the
+/// flags, where the `f32` state has a spare byte. The window is in that unit
+/// squared.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Adapter<const N: usize, F: Float = f64> {
     pub(crate) window: [F; N],
     pub(crate) window_count: u16,
-    pub(crate) fresh: bool,
-    pub(crate) frozen: bool,
+    pub(crate) flags: u8,
+    pub(crate) scale: Scale<F>,
 }
 
+/// [`Adapter::flags`]: the window holds terms not yet stepped on.
+pub(crate) const FRESH: u8 = 1;
+/// [`Adapter::flags`]: adaptation is frozen.
+pub(crate) const FROZEN: u8 = 2;
+
 impl<const N: usize, F: Float> Adapter<N, F> {
-    /// An empty window, frozen or not.
-    pub(crate) const fn new(frozen: bool) -> Self {
+    /// An empty window, frozen or not, in the unit `scale`.
+    pub(crate) const fn new(frozen: bool, scale: Scale<F>) -> Self {
         Adapter {
             window: [F::ZERO; N],
             window_count: 0,
-            fresh: false,
-            frozen,
+            flags: if frozen { FROZEN } else { 0 },
+            scale,
+        }
+    }
+
+    /// Whether the window holds terms not yet stepped on.
+    pub(crate) const fn is_fresh(&self) -> bool {
+        self.flags & FRESH != 0
+    }
+
+    /// The unit of the state's statistics.
+    pub(crate) const fn scale(&self) -> Scale<F> {
+        self.scale
+    }
+
+    /// This adapter in the unit `scale` (the window unchanged: the caller
+    /// fixes a unit only while every statistic is zero, or rescales them).
+    pub(crate) fn with_scale(&self, scale: Scale<F>) -> Self {
+        Adapter { scale, ..self.clone() }
+    }
+
+    /// This adapter with its window stored in a unit `2^shift` times this
+    /// one's, moved into this one's (values of degree 2 in `f`).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Overflow`] where a rescaled mean is not finite.
+    pub(crate) fn window_rescaled(&self, shift: i32) -> Result<Self, Error> {
+        let window = self.window.map(|w| rescaled(w, 2, shift));
+        if window.iter().all(|w| w.is_finite()) {
+            Ok(Adapter { window, ..self.clone() })
+        } else {
+            Err(Error::Overflow)
         }
     }
 
@@ -78,11 +120,15 @@ impl<const N: usize, F: Float> Adapter<N, F> {
     /// Whether adaptation is frozen.
     #[must_use]
     pub const fn is_frozen(&self) -> bool {
-        self.frozen
+        self.flags & FROZEN != 0
     }
 
     pub(crate) fn set_frozen(&mut self, frozen: bool) {
-        self.frozen = frozen;
+        self.flags = if frozen {
+            self.flags | FROZEN
+        } else {
+            self.flags & !FROZEN
+        };
     }
 
     /// `f/q_α(x)` of a checked sample drawn from `mixture`, and this adapter
@@ -150,8 +196,8 @@ impl<const N: usize, F: Float> Adapter<N, F> {
             Some(Adapter {
                 window,
                 window_count,
-                fresh: true,
-                frozen: self.frozen,
+                flags: self.flags | FRESH,
+                scale: self.scale,
             }),
         ))
     }
@@ -166,7 +212,7 @@ impl<const N: usize, F: Float> Adapter<N, F> {
         mixture: &mut Mixture<N, F>,
         estimator: R,
     ) -> Update {
-        if self.frozen {
+        if self.is_frozen() {
             return Update::Frozen;
         }
         let warm = u64::from(config.warmup().samples());
@@ -181,7 +227,7 @@ impl<const N: usize, F: Float> Adapter<N, F> {
         let next = match config.strategy() {
             Strategy::Rule(rule) => allocate(rule, &moments, costs, floor),
             Strategy::Optimal => {
-                if !self.fresh {
+                if !self.is_fresh() {
                     return Update::NoInformation;
                 }
                 // μ = Σ_i μ_i,eq, from every technique's own samples (unbiased
@@ -202,7 +248,7 @@ impl<const N: usize, F: Float> Adapter<N, F> {
                 damped_optimal_step(mixture, &self.window, mu, costs, floor, halvings)
             }
             Strategy::KleissPittau => {
-                if !self.fresh {
+                if !self.is_fresh() {
                     return Update::NoInformation;
                 }
                 multichannel_step(mixture, &self.window, floor)
@@ -223,7 +269,7 @@ impl<const N: usize, F: Float> Adapter<N, F> {
                     // whose old terms were taken at a nearby α.
                     self.window_count /= 2;
                 }
-                self.fresh = false;
+                self.flags &= !FRESH;
                 Update::Updated
             }
             // The configuration was validated and accumulated moments are finite
@@ -239,7 +285,7 @@ impl<const N: usize, F: Float> Adapter<N, F> {
     pub(crate) fn merge(&mut self, other: &Self) {
         (self.window, self.window_count) =
             merge_gradient((self.window, self.window_count), (other.window, other.window_count));
-        self.fresh |= other.fresh;
+        self.flags |= other.flags & FRESH;
     }
 }
 

@@ -13,6 +13,7 @@ use crate::memory::{Cumulative, Memory};
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
 use crate::sample::check;
+use crate::scale::Scale;
 use crate::selection::{select, select_rng};
 
 /// What [`SampleAllocator::update`] did.
@@ -152,23 +153,35 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
     /// Those of [`SampleAllocator::new`].
     pub fn with_estimator_and_memory(config: Config<N, F>, memory: M) -> Result<Self, Error> {
         config.validate()?;
-        Ok(Self::without_samples(config, memory.forked(), Mixture::equal(), false))
+        Ok(Self::without_samples(
+            config,
+            memory.forked(),
+            Mixture::equal(),
+            false,
+            Scale::UNSET,
+        ))
     }
 
     /// A state that has seen no sample, with the given configuration, memory
-    /// settings, `α` and frozen flag.
-    fn without_samples(config: Config<N, F>, techniques: M, mixture: Mixture<N, F>, frozen: bool) -> Self {
+    /// settings, `α`, frozen flag and unit.
+    fn without_samples(
+        config: Config<N, F>,
+        techniques: M,
+        mixture: Mixture<N, F>,
+        frozen: bool,
+        scale: Scale<F>,
+    ) -> Self {
         SampleAllocator {
             config,
             techniques,
             mixture,
             estimator: E::empty(),
-            adapter: Adapter::new(frozen),
+            adapter: Adapter::new(frozen, scale),
         }
     }
 
-    /// An empty state with this state's configuration, `α` and frozen flag:
-    /// no samples, no estimate. For parallel workers: each worker samples
+    /// An empty state with this state's configuration, `α`, frozen flag and
+    /// unit ([`SampleAllocator::scale_exponent`]): no samples, no estimate. For parallel workers: each worker samples
     /// with the `α` of the moment into its own fork, and the forks are merged
     /// back ([`SampleAllocator::merge`]) in a fixed order.
     ///
@@ -189,6 +202,7 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
             self.techniques.forked(),
             self.mixture,
             self.adapter.is_frozen(),
+            self.adapter.scale(),
         )
     }
 
@@ -207,21 +221,77 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
         self.mixture.as_array()
     }
 
+    /// The exponent `e` of the unit `2^e` the state keeps its statistics in,
+    /// `None` before the first sample with `f ≠ 0` fixes it.
+    ///
+    /// A first sample whose `f/Σ_k p_k` is within `2^±64` of 1 (`2^±16` for
+    /// `f32`) fixes `e = 0`; one beyond fixes `e` at its binary exponent
+    /// (at most `±1022`, `±126` for `f32`), so that the squares the state
+    /// accumulates stay normal numbers whatever the scale of `f` or of the
+    /// pdfs. Every sample is stored as `f · 2^−e`, and what the state reports
+    /// in the user's units ([`SampleAllocator::estimate`],
+    /// [`SampleAllocator::moments`], the value `record` returns) is multiplied
+    /// back. Multiplying by a power of two is exact unless the result is
+    /// subnormal, and every computation is homogeneous in `f`: scaling `f` by
+    /// `2^k` leaves `α` the same, bit for bit, and scales estimates and
+    /// standard errors by `2^k`, wherever the scaled values stay normal.
+    /// Samples are checked against the range in this unit: [`Error::Overflow`]
+    /// for a ratio beyond [`Float::MAX_ABS`] times `2^e`.
+    ///
+    /// What the state keeps of each technique, its estimator's state and the
+    /// gradient window ([`SampleAllocator::technique`],
+    /// [`SampleAllocator::memory`], [`SampleAllocator::estimator`],
+    /// [`Adapter::window`]) are in this unit.
+    ///
+    /// ```
+    /// use misalloc::{Config, Rule, SampleAllocator};
+    /// let mut mis = SampleAllocator::<2>::new(Config::new(Rule::MEq))?;
+    /// assert_eq!(mis.scale_exponent(), None);
+    /// for k in 0..100 {
+    ///     let x = (k as f64 + 0.5) / 100.0;
+    ///     mis.record(k % 2, 1e-200 * x, &[1.0, 2.0 * x])?;
+    /// }
+    /// assert!(mis.scale_exponent().is_some_and(|e| e < -600));
+    /// let estimate = mis.estimate().unwrap();
+    /// assert!((estimate.value / 5e-201 - 1.0).abs() < 4.0 * estimate.standard_error / 5e-201);
+    /// assert!(estimate.standard_error > 0.0);
+    /// # Ok::<(), misalloc::Error>(())
+    /// ```
+    pub fn scale_exponent(&self) -> Option<i32> {
+        self.adapter.scale().exponent()
+    }
+
     /// What the state keeps of one technique (a [`crate::TechniqueAccumulator`] by
-    /// default), `None` out of range.
+    /// default), `None` out of range; in the state's unit
+    /// ([`SampleAllocator::scale_exponent`]).
     pub fn technique(&self, technique: usize) -> Option<&M::Technique> {
         self.techniques.technique(technique)
     }
 
-    /// What the state keeps of every technique: its [`Memory`].
+    /// What the state keeps of every technique: its [`Memory`], in the state's
+    /// unit ([`SampleAllocator::scale_exponent`]).
     pub const fn memory(&self) -> &M {
         &self.techniques
     }
 
     /// The estimated moments of one technique, `None` out of range or below
     /// two samples (with [`crate::Forgetting`], while its weights allow no variance).
+    ///
+    /// In the user's units: the state's moments
+    /// ([`SampleAllocator::scale_exponent`]) times `2^e` (means, `σ_eq`,
+    /// `M_eq`) and `2^2e` (`m²`, `v`), which is `0` or `+∞` where the true
+    /// value is beyond the float range.
     pub fn moments(&self, technique: usize) -> Option<TechniqueMoments<F>> {
-        self.techniques.moments(technique)
+        let m = self.techniques.moments(technique)?;
+        let scale = self.adapter.scale();
+        Some(TechniqueMoments {
+            mu_eq: scale.reported(m.mu_eq, 1),
+            sigma_eq: scale.reported(m.sigma_eq, 1),
+            m_eq: scale.reported(m.m_eq, 1),
+            mu: scale.reported(m.mu, 1),
+            second_moment: scale.reported(m.second_moment, 2),
+            variance: scale.reported(m.variance, 2),
+        })
     }
 
     /// The number of samples each technique has learned from (with
@@ -247,21 +317,27 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
     /// running sum of squares, would overflow; this is where subnormal pdfs
     /// with an ordinary `f` end).
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<F, Error> {
-        let sample = check(technique, f, pdfs)?;
+        let sample = check(technique, f, pdfs, self.adapter.scale())?;
         let learned = self
             .techniques
             .staged(sample.technique, sample.f_over_sum, sample.f_over_own)?;
         let (ratio, adapter) = self.adapter.observe_recorded(
             self.config.strategy(),
             &self.mixture,
-            f,
+            sample.f,
             pdfs,
             self.estimator.residual_source(),
         )?;
-        let estimator = self.estimator.observed(f, ratio, self.mixture.as_array(), pdfs)?;
-        self.commit(learned, adapter);
+        let estimator = self
+            .estimator
+            .observed(sample.f, ratio, self.mixture.as_array(), pdfs)?;
+        let contribution = sample.scale.reported(ratio, 1);
+        if !contribution.is_finite() {
+            return Err(Error::Overflow);
+        }
+        self.commit(learned, adapter, sample.scale);
         self.estimator = estimator;
-        Ok(ratio)
+        Ok(contribution)
     }
 
     /// Learns from a sample without adding it to the one-sample estimate: for
@@ -273,18 +349,18 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
     /// (and an `f/q_α` beyond the float range, which only the one-sample
     /// estimate needs); nothing changes on error.
     pub fn learn(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
-        let sample = check(technique, f, pdfs)?;
+        let sample = check(technique, f, pdfs, self.adapter.scale())?;
         let learned = self
             .techniques
             .staged(sample.technique, sample.f_over_sum, sample.f_over_own)?;
         let adapter = self.adapter.observe_learned(
             self.config.strategy(),
             &self.mixture,
-            f,
+            sample.f,
             pdfs,
             self.estimator.residual_source(),
         );
-        self.commit(learned, adapter);
+        self.commit(learned, adapter, sample.scale);
         Ok(())
     }
 
@@ -301,31 +377,34 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
         f: F,
         pdfs: &[F; N],
     ) -> Result<(), Error> {
-        let sample = check(technique, f, pdfs)?;
+        let sample = check(technique, f, pdfs, self.adapter.scale())?;
         let learned = self
             .techniques
             .staged(sample.technique, sample.f_over_sum, sample.f_over_own)?;
-        let staged = batch.staged(&sample, f, pdfs)?;
+        // The batch has no unit of its own: it checks the sample as it comes.
+        let staged = batch.staged(&check(technique, f, pdfs, Scale::ONE)?, f, pdfs)?;
         let adapter = self.adapter.observe_learned(
             self.config.strategy(),
             &self.mixture,
-            f,
+            sample.f,
             pdfs,
             self.estimator.residual_source(),
         );
-        self.commit(learned, adapter);
+        self.commit(learned, adapter, sample.scale);
         batch.commit(staged);
         Ok(())
     }
 
     /// Commits what the memory learned of a sample (staged aside, so that a
-    /// later error could still leave `self` as it was) and, where the
-    /// strategy observed the sample, the adapter with it.
-    fn commit(&mut self, learned: M::Staged, adapter: Option<Adapter<N, F>>) {
+    /// later error could still leave `self` as it was), where the strategy
+    /// observed the sample, the adapter with it, and the unit the sample was
+    /// checked in (which it fixes, if it was not yet).
+    fn commit(&mut self, learned: M::Staged, adapter: Option<Adapter<N, F>>, scale: Scale<F>) {
         self.techniques.commit(learned);
         if let Some(adapter) = adapter {
             self.adapter = adapter;
         }
+        self.adapter.scale = scale;
     }
 
     /// Recomputes `α` from the moments learned so far, unless frozen, warming up
@@ -411,8 +490,24 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
     ///
     /// With [`crate::ControlVariates`] or [`crate::PrecisionWeighted`] as the
     /// estimator, the estimate is theirs.
+    ///
+    /// In the user's units: the estimator's estimate (in the state's unit,
+    /// [`SampleAllocator::scale_exponent`]) with its value and standard error
+    /// times `2^e`; `±∞` only where that is beyond the float range (a state
+    /// whose unit is near the top of the range, whose control-variate
+    /// estimate extrapolates beyond its largest contribution).
     pub fn estimate(&self) -> Option<Estimate<F>> {
-        self.estimator.estimate()
+        self.estimator.estimate().map(|e| self.in_user_units(e))
+    }
+
+    /// An estimate in the state's unit, in the user's.
+    fn in_user_units(&self, estimate: Estimate<F>) -> Estimate<F> {
+        let scale = self.adapter.scale();
+        Estimate {
+            value: scale.reported(estimate.value, 1),
+            standard_error: scale.reported(estimate.standard_error, 1),
+            samples: estimate.samples,
+        }
     }
 
     /// The estimate of the current frame, and a new frame: returns
@@ -438,12 +533,13 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
     /// # Ok::<(), misalloc::Error>(())
     /// ```
     pub fn take_estimate(&mut self) -> Option<Estimate<F>> {
-        let estimate = self.estimator.estimate();
+        let estimate = self.estimate();
         self.estimator = E::empty();
         estimate
     }
 
-    /// The estimator's state (the co-moments of [`crate::ControlVariates`], say).
+    /// The estimator's state (the co-moments of [`crate::ControlVariates`],
+    /// say), in the state's unit ([`SampleAllocator::scale_exponent`]).
     pub const fn estimator(&self) -> &E {
         &self.estimator
     }
@@ -456,18 +552,48 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
     /// right when both states sampled with the same `α` (a
     /// [`SampleAllocator::fork`]). With [`crate::Forgetting`], both are taken
     /// as gathered over the same stretch of the stream (parallel workers), and
-    /// this state's half-life is kept. [`Error::Overflow`] leaves this state unchanged.
+    /// this state's half-life is kept. The unit
+    /// ([`SampleAllocator::scale_exponent`]) stays this state's, or becomes
+    /// the other's if this one has none yet; the other's statistics are
+    /// rescaled into it, exactly unless a value becomes subnormal.
+    /// [`Error::Overflow`] leaves this state unchanged.
     ///
     /// # Errors
     ///
-    /// [`Error::Overflow`] if a combined stream would overflow; this state is
-    /// left unchanged.
+    /// [`Error::Overflow`] if a combined stream would overflow, or one of the
+    /// other's values is beyond the float range in this state's unit; this
+    /// state is left unchanged.
     pub fn merge(&mut self, other: &Self) -> Result<(), Error> {
-        let techniques = self.techniques.merged(&other.techniques)?;
-        let estimator = self.estimator.merged(&other.estimator)?;
+        let (mine, theirs) = (self.adapter.scale(), other.adapter.scale());
+        let (scale, shift) = match (mine.exponent(), theirs.exponent()) {
+            (Some(a), Some(b)) => (mine, b.saturating_sub(a)),
+            // No sample with `f ≠ 0` here yet: every statistic is zero, in
+            // any unit.
+            (None, Some(_)) => (theirs, 0),
+            _ => (mine, 0),
+        };
+        let (techniques, estimator, mut adapter) = if shift == 0 {
+            (
+                self.techniques.merged(&other.techniques)?,
+                self.estimator.merged(&other.estimator)?,
+                self.adapter.clone(),
+            )
+        } else {
+            let window = other.adapter.window_rescaled(shift)?;
+            let mut adapter = self.adapter.clone();
+            adapter.merge(&window);
+            (
+                self.techniques.merged(&other.techniques.rescaled(shift)?)?,
+                self.estimator.merged(&other.estimator.rescaled(shift)?)?,
+                adapter,
+            )
+        };
+        if shift == 0 {
+            adapter.merge(&other.adapter);
+        }
         self.techniques = techniques;
         self.estimator = estimator;
-        self.adapter.merge(&other.adapter);
+        self.adapter = adapter.with_scale(scale);
         Ok(())
     }
 }

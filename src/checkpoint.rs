@@ -56,7 +56,7 @@ use serde::ser::{SerializeTuple, Serializer};
 use serde::{Deserialize, Serialize};
 
 use crate::accumulator::{RunningMoments, TechniqueAccumulator};
-use crate::adapter::Adapter;
+use crate::adapter::{Adapter, FRESH, FROZEN};
 use crate::allocator::SampleAllocator;
 use crate::config::{Config, Warmup};
 use crate::control::ControlVariates;
@@ -71,11 +71,12 @@ use crate::memory::{Cumulative, Memory};
 use crate::mixture::Mixture;
 use crate::moments::TechniqueMoments;
 use crate::regression::fit_control_variates;
+use crate::scale::Scale;
 use crate::sequence::TechniqueSequence;
 use crate::strategy::Strategy;
 
 /// The checkpoint format version this build writes and reads.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 pub(crate) mod sealed {
     use crate::accumulator::Compensated;
@@ -792,11 +793,14 @@ pub struct AdapterStored<const N: usize, F: Float> {
     window_count: u16,
     fresh: bool,
     frozen: bool,
+    /// The exponent of the state's unit, `None` while not fixed.
+    scale: Option<i32>,
 }
 
 impl<const N: usize, F: Float> Adapter<N, F> {
     /// The adapter of stored fields: the window's means finite and
-    /// non-negative, and a window with news in it (`fresh`) not empty. Under
+    /// non-negative, a window with news in it (`fresh`) not empty, the unit's
+    /// exponent within `±MAX_SCALE_EXPONENT`. Under
     /// a [`crate::Rule`] (`strategy`), whose adapter keeps nothing but the
     /// frozen flag, the window empty.
     fn restored(s: AdapterStored<N, F>, strategy: Option<Strategy>) -> Result<Self, Error> {
@@ -806,11 +810,16 @@ impl<const N: usize, F: Float> Adapter<N, F> {
             let empty = s.window.0.iter().all(|&w| positive_zero(w)) && s.window_count == 0 && !s.fresh;
             require(empty, "window under a rule")?;
         }
+        let scale = match s.scale {
+            None => Scale::UNSET,
+            Some(e) => Scale::fixed(e).ok_or_else(|| invalid("scale"))?,
+        };
+        let flags = if s.fresh { FRESH } else { 0 } | if s.frozen { FROZEN } else { 0 };
         Ok(Adapter {
             window: s.window.0,
             window_count: s.window_count,
-            fresh: s.fresh,
-            frozen: s.frozen,
+            flags,
+            scale,
         })
     }
 }
@@ -824,8 +833,9 @@ impl<const N: usize, F: Float> Checkpointed for Adapter<N, F> {
         AdapterStored {
             window: Array(self.window),
             window_count: self.window_count,
-            fresh: self.fresh,
-            frozen: self.frozen,
+            fresh: self.is_fresh(),
+            frozen: self.is_frozen(),
+            scale: self.scale().exponent(),
         }
     }
     fn restore(s: AdapterStored<N, F>) -> Result<Self, Error> {

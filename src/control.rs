@@ -9,6 +9,7 @@ use crate::estimators::Estimate;
 use crate::float::Float;
 use crate::regression::{fit_control_variates, CoMoments, ControlVariateFit};
 use crate::sample::bounded;
+use crate::scale::rescaled;
 
 /// The control-variate estimator's state: the running mean and sum of squares
 /// of `Y = f/q` (compensated in `f32`, as in [`RunningMoments`]), the means of
@@ -218,6 +219,18 @@ impl<const N: usize, F: Float> ControlVariates<N, F> {
         } else {
             (f, F::ZERO)
         }
+    }
+
+    /// These co-moments, stored in a unit `2^shift` times another's, in the
+    /// other's ([`crate::scale`]): `Y`'s stream and the cross moments times
+    /// `2^shift`, the controls' moments (ratios of pdfs) unchanged.
+    pub(crate) fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        ControlVariates {
+            y: self.y.rescaled(shift)?,
+            zy_sum_dev: self.zy_sum_dev.map(|c| rescaled(c, 1, shift)),
+            ..self.clone()
+        }
+        .checked()
     }
 
     fn checked(self) -> Result<Self, Error> {

@@ -7,6 +7,7 @@ use crate::error::Error;
 use crate::estimator::{sealed::Observe, Estimator};
 use crate::estimators::Estimate;
 use crate::float::Float;
+use crate::scale::rescaled;
 
 /// The length of the first epoch, in samples; each later epoch closes when it
 /// has as many samples as all the epochs before it together.
@@ -186,6 +187,36 @@ impl<const N: usize, F: Float> Observe<N, F> for PrecisionWeighted<F> {
             weight,
             lag,
         })
+    }
+    fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        let open = self.open.rescaled(shift)?;
+        let (mean, variance, lag) = (
+            rescaled(self.mean, 1, shift),
+            rescaled(self.variance, 2, shift),
+            rescaled(self.lag, 2, shift),
+        );
+        // The weights are precisions, of degree −2; only their ratios
+        // matter, and a positive one must stay positive.
+        let weight = rescaled(self.weight, -2, shift);
+        let weight = if weight.is_finite() { weight } else { F::MAX };
+        let kept = |x: F, was: F| x.is_finite() && (x > F::ZERO || was <= F::ZERO);
+        if mean.is_finite()
+            && mean.abs() <= F::MAX_ABS
+            && kept(variance, F::ZERO)
+            && kept(lag, self.lag)
+            && kept(weight, self.weight)
+        {
+            Ok(PrecisionWeighted {
+                open,
+                mean,
+                variance,
+                weight,
+                lag,
+                ..self.clone()
+            })
+        } else {
+            Err(Error::Overflow)
+        }
     }
     type Residual<'a> = crate::estimator::sealed::Plain;
     fn residual_source(&self) -> Self::Residual<'_> {

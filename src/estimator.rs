@@ -52,6 +52,10 @@ pub(crate) mod sealed {
         fn observed(&self, f: F, ratio: F, alpha: &[F; N], pdfs: &[F; N]) -> Result<Self, Error>;
         /// The combination with another state's samples.
         fn merged(&self, other: &Self) -> Result<Self, Error>;
+        /// This estimator's statistics, stored in a unit `2^shift` times
+        /// another's, in the other's ([`crate::scale`]); [`Error::Overflow`]
+        /// where one leaves its range.
+        fn rescaled(&self, shift: i32) -> Result<Self, Error>;
         /// What [`crate::Strategy::Optimal`] reads of this estimator.
         type Residual<'a>: Residual<N, F>
         where
@@ -108,6 +112,9 @@ impl<const N: usize, F: Float> sealed::Observe<N, F> for RunningMoments<F> {
     fn merged(&self, other: &Self) -> Result<Self, Error> {
         RunningMoments::merged(self, other)
     }
+    fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        RunningMoments::rescaled(self, shift)
+    }
     type Residual<'a> = sealed::Plain;
     fn residual_source(&self) -> sealed::Plain {
         sealed::Plain
@@ -141,6 +148,9 @@ impl<const N: usize, F: Float> sealed::Observe<N, F> for ControlVariates<N, F> {
     }
     fn merged(&self, other: &Self) -> Result<Self, Error> {
         ControlVariates::merged(self, other)
+    }
+    fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        ControlVariates::rescaled(self, shift)
     }
     type Residual<'a> = &'a Self;
     fn residual_source(&self) -> &Self {

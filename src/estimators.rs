@@ -7,6 +7,7 @@ use crate::error::Error;
 use crate::estimator::sealed::BatchObserve;
 use crate::float::Float;
 use crate::sample::{bounded, check, CheckedSample};
+use crate::scale::Scale;
 
 /// An estimate of `μ = ∫ f` with its standard error.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,7 +54,7 @@ pub fn one_sample_balance<const N: usize, F: Float>(
     f: F,
     pdfs: &[F; N],
 ) -> Result<F, Error> {
-    check(technique, f, pdfs)?;
+    check(technique, f, pdfs, Scale::ONE)?;
     weighted_ratio(f, mixture.as_array(), pdfs)
 }
 
@@ -220,7 +221,7 @@ impl<const N: usize, F: Float, C: BatchControls<N, F>> Batch<N, F, C> {
     /// `ZeroMixtureDensity`, which a batch cannot meet), [`Error::BatchFull`] for a
     /// sample beyond the plan; nothing changes on error.
     pub fn record(&mut self, technique: usize, f: F, pdfs: &[F; N]) -> Result<(), Error> {
-        let staged = self.staged(&check(technique, f, pdfs)?, f, pdfs)?;
+        let staged = self.staged(&check(technique, f, pdfs, Scale::ONE)?, f, pdfs)?;
         self.commit(staged);
         Ok(())
     }

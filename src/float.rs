@@ -109,6 +109,22 @@ pub(crate) mod sealed {
         /// (an `f32` state counts at most `2^32 − 1` samples per stream, then
         /// refuses more with [`crate::Error::Overflow`]). Public getters return `u64`.
         type Count: Copy + Debug + Default + PartialEq + Eq + Hash + Into<u64> + TryFrom<u64> + Send + Sync + 'static;
+        /// The stored exponent of a state's [`crate::scale::Scale`]: `i16` for `f64`,
+        /// `i8` for `f32` (one byte, which the `f32` state has spare).
+        type Exponent: Copy + Debug + PartialEq + Eq + Hash + Into<i32> + TryFrom<i32> + Send + Sync + 'static;
+        /// The exponent that marks a [`crate::scale::Scale`] not yet fixed: outside
+        /// `±MAX_SCALE_EXPONENT`.
+        const UNSET_EXPONENT: Self::Exponent;
+        /// `0`: the exponent of the unit `2^0`.
+        const ZERO_EXPONENT: Self::Exponent;
+        /// The largest `|e|` of a [`crate::scale::Scale`]: `1022` for `f64`, `126`
+        /// for `f32`, so that `2^±e` is a normal float.
+        const MAX_SCALE_EXPONENT: i32;
+        /// A first value whose binary exponent is at most this in magnitude
+        /// leaves a [`crate::scale::Scale`] at `2^0`: `2^±64` for `f64`, `2^±16` for
+        /// `f32`, where squares and fourth powers of values many decades
+        /// apart stay normal.
+        const SCALE_FREE_EXPONENT: i32;
 
         /// `0`.
         const ZERO: Self;
@@ -184,6 +200,15 @@ pub(crate) mod sealed {
         /// included ([`libm::ilogb`], [`libm::ilogbf`]).
         #[doc(hidden)]
         fn binary_exponent(self) -> i32;
+        /// `2^exponent` for `|exponent| ≤ MAX_SCALE_EXPONENT`, built from its
+        /// bits (no call): the factor a [`crate::scale::Scale`] multiplies by.
+        #[doc(hidden)]
+        fn power_of_two(exponent: i32) -> Self;
+        /// `self · 2^exponent` for any `exponent`, rounded once
+        /// ([`libm::scalbn`], [`libm::scalbnf`]): exact unless the result
+        /// is subnormal, `±∞` past the range.
+        #[doc(hidden)]
+        fn times_power_of_two(self, exponent: i32) -> Self;
         /// Whether `0 ≤ self` and `count · self ≤ 1`: for `f64` as `self ≤ 1/count`
         /// and `count · self ≤ 1` in rounded `f64` arithmetic; for `f32` exactly,
         /// in integer arithmetic (which is what that `f64` check gives for an
@@ -197,6 +222,11 @@ use sealed::Real;
 
 impl Real for f64 {
     type Count = u64;
+    type Exponent = i16;
+    const UNSET_EXPONENT: i16 = i16::MIN;
+    const ZERO_EXPONENT: i16 = 0;
+    const MAX_SCALE_EXPONENT: i32 = 1022;
+    const SCALE_FREE_EXPONENT: i32 = 64;
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const INFINITY: Self = f64::INFINITY;
@@ -258,6 +288,17 @@ impl Real for f64 {
     fn binary_exponent(self) -> i32 {
         libm::ilogb(self)
     }
+    #[inline]
+    fn power_of_two(exponent: i32) -> Self {
+        // The biased exponent of a normal number, clamped so that no input
+        // can build a subnormal, an infinity or a NaN.
+        let biased = exponent.clamp(-1022, 1023).wrapping_add(1023) as u64;
+        f64::from_bits(biased << 52)
+    }
+    #[inline]
+    fn times_power_of_two(self, exponent: i32) -> Self {
+        libm::scalbn(self, exponent)
+    }
     fn is_share_of(self, count: usize) -> bool {
         let n = count as f64;
         self >= 0.0 && self <= 1.0 / n && n * self <= 1.0
@@ -266,6 +307,11 @@ impl Real for f64 {
 
 impl Real for f32 {
     type Count = u32;
+    type Exponent = i8;
+    const UNSET_EXPONENT: i8 = i8::MIN;
+    const ZERO_EXPONENT: i8 = 0;
+    const MAX_SCALE_EXPONENT: i32 = 126;
+    const SCALE_FREE_EXPONENT: i32 = 16;
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const INFINITY: Self = f32::INFINITY;
@@ -327,6 +373,15 @@ impl Real for f32 {
     }
     fn binary_exponent(self) -> i32 {
         libm::ilogbf(self)
+    }
+    #[inline]
+    fn power_of_two(exponent: i32) -> Self {
+        let biased = exponent.clamp(-126, 127).wrapping_add(127) as u32;
+        f32::from_bits(biased << 23)
+    }
+    #[inline]
+    fn times_power_of_two(self, exponent: i32) -> Self {
+        libm::scalbnf(self, exponent)
     }
     fn is_share_of(self, count: usize) -> bool {
         if self == 0.0 {

@@ -6,6 +6,7 @@ use crate::error::Error;
 use crate::float::Float;
 use crate::memory::{sealed::Remember, Memory};
 use crate::moments::TechniqueMoments;
+use crate::scale::rescaled;
 
 /// How many samples (of the whole stream, every technique's) it takes for a
 /// sample's weight in [`Forgetting`] to halve: at least 1.
@@ -222,6 +223,27 @@ impl<F: Float> DecayingAccumulator<F> {
     }
 }
 
+impl<F: Float> DecayingAccumulator<F> {
+    /// This accumulator's streams, stored in a unit `2^shift` times another's,
+    /// in the other's ([`crate::scale`]): means times `2^shift`, squared
+    /// deviations times `2^2·shift`, weights unchanged.
+    fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        let (mean_eq, sum_sq_dev_eq) =
+            checked(rescaled(self.mean_eq, 1, shift), rescaled(self.sum_sq_dev_eq, 2, shift))?;
+        let (mean_own, sum_sq_dev_own) = checked(
+            rescaled(self.mean_own, 1, shift),
+            rescaled(self.sum_sq_dev_own, 2, shift),
+        )?;
+        Ok(DecayingAccumulator {
+            mean_eq,
+            sum_sq_dev_eq,
+            mean_own,
+            sum_sq_dev_own,
+            ..*self
+        })
+    }
+}
+
 /// `count + 1`, or `count` at the count type's maximum.
 fn saturating_increment<F: Float>(count: F::Count) -> F::Count {
     let n: u64 = count.into();
@@ -372,6 +394,14 @@ impl<const N: usize, F: Float> Remember<N, F> for Forgetting<N, F> {
         let mut techniques = self.techniques;
         for (t, o) in techniques.iter_mut().zip(&other.techniques) {
             *t = t.merged(o)?;
+        }
+        Ok(Forgetting { techniques, ..*self })
+    }
+
+    fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        let mut techniques = self.techniques;
+        for t in &mut techniques {
+            *t = t.rescaled(shift)?;
         }
         Ok(Forgetting { techniques, ..*self })
     }

@@ -99,8 +99,11 @@ impl<const N: usize, F: Float> Format for Adapter<N, F> {
     fn format(&self, f: Formatter<'_>) {
         write!(
             f,
-            "Adapter {{ window: {}, window_count: {}, frozen: {} }}",
-            self.window, self.window_count, self.frozen
+            "Adapter {{ window: {}, window_count: {}, frozen: {}, scale: {} }}",
+            self.window,
+            self.window_count,
+            self.is_frozen(),
+            self.scale().exponent()
         );
     }
 }

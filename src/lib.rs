@@ -105,6 +105,7 @@ mod optimal;
 mod regression;
 mod rules;
 mod sample;
+mod scale;
 mod selection;
 mod sequence;
 mod strategy;

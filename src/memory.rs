@@ -7,7 +7,6 @@ use crate::accumulator::TechniqueAccumulator;
 use crate::error::Error;
 use crate::float::Float;
 use crate::moments::TechniqueMoments;
-use crate::sample::CheckedSample;
 
 /// The memory of a [`crate::SampleAllocator`]: how the techniques' samples
 /// become the moments the rules read. Sealed; the crate provides
@@ -62,6 +61,10 @@ pub(crate) mod sealed {
         fn remembered(&self) -> u64;
         /// The combination with another state's samples.
         fn merged(&self, other: &Self) -> Result<Self, Error>;
+        /// This memory's statistics, stored in a unit `2^shift` times
+        /// another's, in the other's ([`crate::scale`]); [`Error::Overflow`]
+        /// where one leaves its range.
+        fn rescaled(&self, shift: i32) -> Result<Self, Error>;
     }
 }
 
@@ -120,12 +123,7 @@ impl<const N: usize, F: Float> sealed::Remember<N, F> for Cumulative<N, F> {
             .ok_or(Error::TechniqueOutOfRange { technique, count: N })?;
         // The ratios are a checked sample's: the accumulator skips the checks
         // `sample::check` has made.
-        let sample = CheckedSample {
-            technique,
-            f_over_sum,
-            f_over_own,
-        };
-        Ok((technique, current.pushed_checked(&sample)?))
+        Ok((technique, current.pushed_checked(f_over_sum, f_over_own)?))
     }
 
     #[inline]
@@ -151,6 +149,14 @@ impl<const N: usize, F: Float> sealed::Remember<N, F> for Cumulative<N, F> {
         let mut techniques = self.techniques.clone();
         for (t, o) in techniques.iter_mut().zip(&other.techniques) {
             *t = t.merged(o)?;
+        }
+        Ok(Cumulative { techniques })
+    }
+
+    fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        let mut techniques = self.techniques.clone();
+        for t in &mut techniques {
+            *t = t.rescaled(shift)?;
         }
         Ok(Cumulative { techniques })
     }

@@ -211,8 +211,20 @@ impl<const N: usize, F: FuzzFloat, E: Estimator<N, F>> Snapshot<N, F, E> {
 /// The error the documented checks of a drawn sample give, in their documented
 /// order (index, `f` finite, each pdf finite then non-negative, not all zero,
 /// own pdf non-zero, ratios `f/S`, `f/p_i` at most `MAX_ABS`); `None` if the
-/// sample passes them.
+/// sample passes them. The ratios as they come: the checks of a batch and of
+/// `one_sample_balance`, which have no unit.
 pub fn sample_error<const N: usize, F: FuzzFloat>(technique: usize, f: F, pdfs: &[F; N]) -> Option<Error> {
+    sample_error_in_unit(technique, f, pdfs, 0)
+}
+
+/// [`sample_error`] for a state whose unit, with this sample, is `2^unit`
+/// ([`unit_after`]): the ratios are those of `f · 2^−unit`.
+pub fn sample_error_in_unit<const N: usize, F: FuzzFloat>(
+    technique: usize,
+    f: F,
+    pdfs: &[F; N],
+    unit: i32,
+) -> Option<Error> {
     let Some(&own) = pdfs.get(technique) else {
         return Some(Error::TechniqueOutOfRange { technique, count: N });
     };
@@ -234,11 +246,83 @@ pub fn sample_error<const N: usize, F: FuzzFloat>(technique: usize, f: F, pdfs: 
     if own == F::ZERO {
         return Some(Error::ZeroPdf { technique });
     }
+    let f = in_unit(f, unit);
     let within = |x: F| x.abs() <= F::MAX_ABS;
     if !sum.is_finite() || !within(f / sum) || !within(f / own) {
         return Some(Error::Overflow);
     }
     None
+}
+
+/// The exponent of the unit `2^e` a state keeps its statistics in once it has
+/// seen a sample of `f` with pdfs `pdfs`, as the crate documents it: the
+/// state's own if it has one; else, for a finite `f ≠ 0` over a finite
+/// positive pdf sum `S`, `d = ⌊log₂|f|⌋ − ⌊log₂ S⌋`, or 0 where `|d|` is at
+/// most 64 (16 for `f32`), clamped to ±1022 (±126); else 0 (no unit yet:
+/// every value is then 0, in any unit).
+pub fn unit_after<const N: usize, F: FuzzFloat, E: Estimator<N, F>, M: misalloc::Memory<N, F>>(
+    s: &SampleAllocator<N, F, E, M>,
+    f: F,
+    pdfs: &[F; N],
+) -> i32 {
+    if let Some(e) = s.scale_exponent() {
+        return e;
+    }
+    let sum = pdf_sum(pdfs);
+    if f == F::ZERO || !f.is_finite() || !(sum > F::ZERO && sum.is_finite()) {
+        return 0;
+    }
+    let (free, max) = if F::NAME == "f64" { (64, 1022) } else { (16, 126) };
+    let d = binary_exponent(f.to_f64()) - binary_exponent(sum.to_f64());
+    if d.abs() <= free {
+        0
+    } else {
+        d.clamp(-max, max)
+    }
+}
+
+/// `⌊log₂|x|⌋` of a finite non-zero `f64`, subnormals included.
+fn binary_exponent(x: f64) -> i32 {
+    let bits = x.abs().to_bits();
+    let biased = (bits >> 52) as i32;
+    if biased == 0 {
+        // Subnormal: the position of the leading mantissa bit.
+        -1011 - (bits.leading_zeros() as i32)
+    } else {
+        biased - 1023
+    }
+}
+
+/// `x · 2^−unit` as the state stores it (one multiplication by a normal
+/// power of two).
+pub fn in_unit<F: FuzzFloat>(x: F, unit: i32) -> F {
+    if unit == 0 {
+        x
+    } else {
+        x * F::pow2(-unit)
+    }
+}
+
+/// The contribution a state kept of one it `reported` in the user's units,
+/// in its unit `2^unit`: `reported · 2^−unit`, exact unless `reported` is
+/// subnormal, where the model's exact contribution (if it has one) is what
+/// the state kept.
+pub fn kept_contribution<F: FuzzFloat>(reported: F, unit: i32, model: &Contribution<F>) -> F {
+    match *model {
+        Contribution::Exact(Ok(x)) if unit != 0 && !reported.is_normal() => x,
+        _ => in_unit(reported, unit),
+    }
+}
+
+/// `x · 2^(degree·unit)`, what the state reports of a value of degree
+/// `degree` it keeps in its unit: exact (computed in `f64`, rounded once to
+/// `F`) for the results within `2^±1022`, which are all the harness compares.
+pub fn reported<F: FuzzFloat>(x: F, degree: i32, unit: i32) -> Option<F> {
+    let k = degree * unit;
+    if unit == 0 {
+        return Some(x);
+    }
+    (k.abs() <= 1022).then(|| F::from_f64(x.to_f64() * <f64 as FuzzFloat>::pow2(k)))
 }
 
 /// `S = Σ_k p_k`, summed in index order as the crate documents.

@@ -357,25 +357,31 @@ pub fn record_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, technique: usize, f:
             before.config().strategy()
         )
     };
-    if let Some(e) = check::sample_error(technique, f, pdfs) {
+    // The model works in the state's unit, as the state does.
+    let unit = check::unit_after(&before, f, pdfs);
+    if let Some(e) = check::sample_error_in_unit(technique, f, pdfs, unit) {
         assert_eq!(result, Err(e), "{}", what());
         snap.assert_unchanged(s, "record error");
         return;
     }
+    let f = check::in_unit(f, unit);
     let learning = check::learning_overflows(&before, technique, f, pdfs);
     let contribution = Contribution::of(before.mixture(), f, pdfs);
     let mut pushed = before.estimator().clone();
     let push = pushed.push(f, before.alpha(), pdfs);
     match result {
-        Ok(c) => {
+        Ok(reported) => {
             assert!(!learning, "{}: recorded though its accumulator overflows", what());
-            contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
-            assert_eq!(
-                push.map(F::to_bits64),
-                Ok(c.to_bits64()),
-                "{}: push gives {push:?}",
-                what()
-            );
+            let c = check::kept_contribution(reported, unit, &contribution);
+            if unit == 0 || reported.is_normal() {
+                contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
+                assert_eq!(
+                    push.map(F::to_bits64),
+                    Ok(c.to_bits64()),
+                    "{}: push gives {push:?}",
+                    what()
+                );
+            }
             assert!(
                 same_control_variates(s.estimator(), &pushed),
                 "{}: the co-moments are not push of the sample",
@@ -395,8 +401,12 @@ pub fn record_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, technique: usize, f:
             snap.assert_unchanged(s, "record error");
         }
         Err(Error::Overflow) => {
+            let beyond = contribution
+                .candidates()
+                .iter()
+                .any(|&c| check::reported(c, 1, unit).is_none_or(|x| !x.is_finite()));
             assert!(
-                learning || contribution.allows_overflow() || push.is_err(),
+                learning || contribution.allows_overflow() || push.is_err() || beyond,
                 "{}: Overflow, but neither the accumulator, the contribution ({contribution:?}) nor the co-moments ({push:?}) overflow",
                 what()
             );
@@ -420,7 +430,8 @@ pub fn learn_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, technique: usize, f: 
     let snap = Snapshot::of(s);
     let result = s.learn(technique, f, pdfs);
     let what = || format!("learn({technique}, {f:e}, {pdfs:?}) at α {:?}", snap.state().alpha());
-    match (check::sample_error(technique, f, pdfs), result) {
+    let unit = check::unit_after(snap.state(), f, pdfs);
+    match (check::sample_error_in_unit(technique, f, pdfs, unit), result) {
         (Some(e), r) => {
             assert_eq!(r, Err(e), "{}", what());
             snap.assert_unchanged(s, "learn error");
@@ -438,7 +449,7 @@ pub fn learn_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, technique: usize, f: 
         (None, Err(e)) => {
             assert_eq!(e, Error::Overflow, "{}", what());
             assert!(
-                learning_refusal_documented(snap.state(), technique, f, pdfs),
+                learning_refusal_documented(snap.state(), technique, check::in_unit(f, unit), pdfs),
                 "{}: Overflow, but the accumulator does not overflow",
                 what()
             );
@@ -527,7 +538,9 @@ pub fn record_batch_checked<F: FuzzFloat>(
         snap.assert_unchanged(s, "record_batch error");
         assert!(same_batch(&batch_before, batch), "{}: error changed the batch", what());
     };
-    if let Some(e) = check::sample_error(technique, f, pdfs) {
+    // The state checks the sample in its unit, the batch as it comes.
+    let unit = check::unit_after(snap.state(), f, pdfs);
+    if let Some(e) = check::sample_error_in_unit(technique, f, pdfs, unit).or(check::sample_error(technique, f, pdfs)) {
         assert_eq!(result, Err(e), "{}", what());
         unchanged(s, batch);
         return;
@@ -560,7 +573,7 @@ pub fn record_batch_checked<F: FuzzFloat>(
             let mut alone = batch_before.clone();
             let batch_refuses = alone.record(technique, f, pdfs) == Err(Error::Overflow);
             assert!(
-                batch_refuses || learning_refusal_documented(snap.state(), technique, f, pdfs),
+                batch_refuses || learning_refusal_documented(snap.state(), technique, check::in_unit(f, unit), pdfs),
                 "{}: Overflow, but neither the accumulator nor the batch overflows",
                 what()
             );
@@ -718,9 +731,9 @@ pub fn simulate<F: FuzzFloat>(s: &mut CvAllocator<F>, seed: u64, count: u8, inte
 
 /// Every invariant of a state with control variates.
 fn state_checked<F: FuzzFloat>(s: &CvAllocator<F>) {
+    // With the estimate, in the user's units, the estimator's times the unit.
     oracle::allocator_with(s);
     oracle::control_variates(s.estimator());
-    assert_eq!(estimate_bits(s.estimate()), estimate_bits(s.estimator().estimate()));
 }
 
 struct World<F: FuzzFloat> {
@@ -808,9 +821,9 @@ fn apply<F: FuzzFloat>(w: &mut World<F>, op: &Op<F>) {
         },
         Op::Estimate => {
             for s in [&w.main, &w.fork] {
-                let e = s.estimate();
-                let by_trait = <ControlVariates<N, F> as Estimator<N, F>>::estimate(s.estimator());
-                assert_eq!(estimate_bits(e), estimate_bits(by_trait));
+                // The estimator's estimate, in the state's unit (the state
+                // reports it times the unit: `oracle::allocator_with`).
+                let e = <ControlVariates<N, F> as Estimator<N, F>>::estimate(s.estimator());
                 assert_eq!(
                     estimate_bits(e),
                     estimate_bits(s.estimator().fit().map(|fit| fit.estimate))
@@ -819,6 +832,7 @@ fn apply<F: FuzzFloat>(w: &mut World<F>, op: &Op<F>) {
                     oracle::estimate(&e);
                     assert_eq!(e.samples, s.estimator().count());
                 }
+                oracle::allocator_with(s);
             }
             let controlled = w.batch.controlled();
             if let Ok(e) = controlled {

@@ -58,7 +58,8 @@ use crate::input::{self, first, Encoder};
 use crate::ops::{self, encode_who, who, ConfigIn, MergeKind, Sampler, Who};
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::{
-    Cumulative, Error, Estimator, Forgetting, HalfLife, Memory, Mixture, RunningMoments, SampleAllocator, Update,
+    Cumulative, Error, Estimator, Forgetting, HalfLife, Memory, Mixture, RunningMoments, SampleAllocator,
+    TechniqueMoments, Update,
 };
 use misalloc_support::oracle::{self, assert_same_state, estimate_bits, same_bits};
 
@@ -67,6 +68,25 @@ pub const MAX_OPS: usize = 384;
 
 /// A state with the default estimator and the memory `M`.
 pub type State<const N: usize, F, M> = SampleAllocator<N, F, RunningMoments<F>, M>;
+
+/// The moments a memory keeps of a technique, in its state's unit (what the
+/// rules read; `SampleAllocator::moments` reports them in the user's).
+pub trait KeptMoments<F> {
+    /// Technique `i`'s moments, `None` out of range or without a variance.
+    fn kept_moments(&self, i: usize) -> Option<TechniqueMoments<F>>;
+}
+
+impl<const N: usize, F: FuzzFloat> KeptMoments<F> for misalloc::Cumulative<N, F> {
+    fn kept_moments(&self, i: usize) -> Option<TechniqueMoments<F>> {
+        self.technique(i)?.moments()
+    }
+}
+
+impl<const N: usize, F: FuzzFloat> KeptMoments<F> for misalloc::Forgetting<N, F> {
+    fn kept_moments(&self, i: usize) -> Option<TechniqueMoments<F>> {
+        self.technique(i)?.moments()
+    }
+}
 
 /// A sample as an operation gives it: technique (in range or not), `f` as
 /// [`input::val`], N pdfs as [`input::pos`] (the rest 0).
@@ -280,7 +300,7 @@ pub enum Call {
 
 /// A state and its fork, with the calls they answered since the last look.
 #[derive(Clone, Debug)]
-pub struct Pair<const N: usize, F: FuzzFloat, M: Memory<N, F>> {
+pub struct Pair<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>> {
     /// The state the input configured.
     pub main: State<N, F, M>,
     /// `main.fork()`, refreshed by [`Op::Fork`].
@@ -298,7 +318,7 @@ pub struct Pair<const N: usize, F: FuzzFloat, M: Memory<N, F>> {
     who: Who,
 }
 
-impl<const N: usize, F: FuzzFloat, M: Memory<N, F>> Pair<N, F, M> {
+impl<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>> Pair<N, F, M> {
     fn new(main: State<N, F, M>, invariants: fn(&State<N, F, M>, f64)) -> Self {
         assert_eq!(main.samples(), [0; N]);
         assert!(main.estimate().is_none());
@@ -332,7 +352,7 @@ impl<const N: usize, F: FuzzFloat, M: Memory<N, F>> Pair<N, F, M> {
 }
 
 /// The pair as a [`Sampler`] of the state it was last pointed at.
-impl<const N: usize, F: FuzzFloat, M: Memory<N, F>> Sampler<N, F> for Pair<N, F, M> {
+impl<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>> Sampler<N, F> for Pair<N, F, M> {
     fn mixture(&self) -> &Mixture<N, F> {
         match self.who {
             Who::Main => self.main.mixture(),
@@ -353,7 +373,7 @@ impl<const N: usize, F: FuzzFloat, M: Memory<N, F>> Sampler<N, F> for Pair<N, F,
 
 /// α, configuration, frozen flag and memory as before (what a sample's
 /// estimate, `take_estimate` and a merge do not touch, or not all of).
-fn assert_kept<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
+fn assert_kept<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>>(
     before: &State<N, F, M>,
     after: &State<N, F, M>,
     what: &str,
@@ -373,7 +393,7 @@ fn assert_kept<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
 /// plain mean with it pushed; α and configuration kept), or refused with
 /// `ZeroMixtureDensity` exactly when every `α_k p_k` is zero, or with
 /// `Overflow`. Any error changes nothing.
-pub fn record_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
+pub fn record_checked<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>>(
     s: &mut State<N, F, M>,
     technique: usize,
     f: F,
@@ -382,19 +402,25 @@ pub fn record_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
     let before = s.clone();
     let result = s.record(technique, f, pdfs);
     let what = || format!("record({technique}, {f:e}, {pdfs:?}) at α {:?}", before.alpha());
-    if let Some(e) = check::sample_error(technique, f, pdfs) {
+    // The model works in the state's unit, as the state does.
+    let unit = check::unit_after(&before, f, pdfs);
+    if let Some(e) = check::sample_error_in_unit(technique, f, pdfs, unit) {
         assert_eq!(result, Err(e), "{}", what());
         assert_same_state(&before, s, "record error");
         return result;
     }
+    let f = check::in_unit(f, unit);
     let contribution = Contribution::of(before.mixture(), f, pdfs);
     match result {
-        Ok(c) => {
-            contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
+        Ok(reported) => {
+            let c = check::kept_contribution(reported, unit, &contribution);
+            if unit == 0 || reported.is_normal() {
+                contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
+            }
             let mut estimator = before.estimator().clone();
             estimator.push(c).expect("an accepted contribution is pushed");
             assert_eq!(
-                estimate_bits(s.estimate()),
+                estimate_bits(Estimator::<N, F>::estimate(s.estimator())),
                 estimate_bits(Estimator::<N, F>::estimate(&estimator)),
                 "{}: the estimate is not the stream with the contribution",
                 what()
@@ -417,7 +443,7 @@ pub fn record_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
 
 /// After an accepted sample of `technique`: its count one more (saturating
 /// at the count type's limit), the others' the same, α and configuration kept.
-fn learned<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
+fn learned<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>>(
     before: &State<N, F, M>,
     after: &State<N, F, M>,
     technique: usize,
@@ -431,7 +457,7 @@ fn learned<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
 
 /// `learn`: as `record` without the estimate (which stays, bit for bit) and
 /// without `ZeroMixtureDensity`.
-pub fn learn_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
+pub fn learn_checked<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>>(
     s: &mut State<N, F, M>,
     technique: usize,
     f: F,
@@ -440,7 +466,8 @@ pub fn learn_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
     let before = s.clone();
     let result = s.learn(technique, f, pdfs);
     let what = || format!("learn({technique}, {f:e}, {pdfs:?}) at α {:?}", before.alpha());
-    match (check::sample_error(technique, f, pdfs), result) {
+    let unit = check::unit_after(&before, f, pdfs);
+    match (check::sample_error_in_unit(technique, f, pdfs, unit), result) {
         (Some(e), r) => {
             assert_eq!(r, Err(e), "{}", what());
             assert_same_state(&before, s, "learn error");
@@ -468,7 +495,9 @@ pub fn learn_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
 /// `NoInformation`, nothing changes; under the sample-driven strategies a
 /// valid α, and a second update finds no information. Only α (and the
 /// adapter's window) ever changes.
-pub fn update_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(s: &mut State<N, F, M>) -> Update {
+pub fn update_checked<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>>(
+    s: &mut State<N, F, M>,
+) -> Update {
     let before = s.clone();
     let result = s.update();
     let config = before.config();
@@ -500,7 +529,8 @@ pub fn update_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(s: &mut Sta
     }
     match config.strategy() {
         misalloc::Strategy::Rule(rule) if expected.is_none() => {
-            let moments = core::array::from_fn(|i| before.moments(i).expect("warm"));
+            // The moments the rule reads: those the state keeps, in its unit.
+            let moments = core::array::from_fn(|i| before.memory().kept_moments(i).expect("warm"));
             check::assert_rule_update(result, s.alpha(), rule, &moments, config);
         }
         misalloc::Strategy::Optimal | misalloc::Strategy::KleissPittau if result == Update::Updated => {
@@ -515,7 +545,9 @@ pub fn update_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(s: &mut Sta
 
 /// `take_estimate`: the estimate as it was, then none; nothing else moves
 /// (α, memory, adapter, configuration, flag); a second call takes nothing.
-pub fn take_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(s: &mut State<N, F, M>) -> Option<(u64, u64, u64)> {
+pub fn take_checked<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>>(
+    s: &mut State<N, F, M>,
+) -> Option<(u64, u64, u64)> {
     let before = s.clone();
     let taken = estimate_bits(s.take_estimate());
     assert_eq!(taken, estimate_bits(before.estimate()), "take_estimate");
@@ -539,7 +571,7 @@ pub fn take_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(s: &mut State
 /// estimate is the plain means merged, α, configuration and flag stay, an
 /// empty argument changes nothing; or `Overflow` (the only error) and nothing
 /// changes.
-pub fn merge_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
+pub fn merge_checked<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>>(
     s: &mut State<N, F, M>,
     other: &State<N, F, M>,
 ) -> core::result::Result<(), Error> {
@@ -550,9 +582,16 @@ pub fn merge_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
             let want: [u64; N] =
                 core::array::from_fn(|i| before.samples()[i].saturating_add(other.samples()[i]).min(F::MAX_COUNT));
             assert_eq!(s.samples(), want, "merge: counts");
-            let estimator = before
+            // The other's estimate in this state's unit (or this state takes
+            // the other's, having none yet).
+            let shift = match (before.scale_exponent(), other.scale_exponent()) {
+                (Some(a), Some(b)) => b - a,
+                _ => 0,
+            };
+            let estimator = other
                 .estimator()
-                .merged(other.estimator())
+                .rescaled(shift)
+                .and_then(|o| before.estimator().merged(&o))
                 .expect("merge succeeded, so the estimates combine");
             assert!(same_bits(s.estimator(), &estimator), "merge: the estimate");
             assert_kept(&before, s, "merge");
@@ -570,7 +609,7 @@ pub fn merge_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(
 
 /// Applies one operation to a pair, checking every call, and records what
 /// each call returned.
-fn apply<const N: usize, F: FuzzFloat, M: Memory<N, F>>(p: &mut Pair<N, F, M>, op: &Op<F>) {
+fn apply<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoments<F>>(p: &mut Pair<N, F, M>, op: &Op<F>) {
     match *op {
         Op::Record(who, x) => {
             let r = record_checked(p.state(who), x.technique, x.f, &first(&x.pdfs));

@@ -471,19 +471,22 @@ impl<const N: usize, F: FuzzFloat> Tracked<N, F> {
     pub fn check(&self) {
         oracle::allocator(&self.mis);
         let shadow = &self.one_sample;
+        let unit = self.mis.scale_exponent().unwrap_or(0);
+        // The shadow is in the state's unit; the estimate in the user's.
+        let reported = |x: F| check::reported(x, 1, unit).map(F::to_bits64);
         match self.mis.estimate() {
             None => assert_eq!(shadow.count(), 0, "no estimate after {} contributions", shadow.count()),
             Some(e) => {
                 assert_eq!(e.samples, shadow.count(), "one-sample count");
                 assert_eq!(
-                    e.value.to_bits64(),
-                    shadow.mean().to_bits64(),
+                    Some(e.value.to_bits64()),
+                    reported(shadow.mean()),
                     "one-sample mean {e:?} vs {shadow:?}"
                 );
                 let se = shadow.standard_error().unwrap_or(F::INFINITY);
                 assert_eq!(
-                    e.standard_error.to_bits64(),
-                    se.to_bits64(),
+                    Some(e.standard_error.to_bits64()),
+                    reported(se),
                     "one-sample standard error {e:?} vs {shadow:?}"
                 );
             }
@@ -726,27 +729,41 @@ pub fn record_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, techn
     let learned = twin.learn(technique, f, pdfs);
     let what = || {
         format!(
-            "record({technique}, {f:e}, {pdfs:?}) at α {:?} ({:?})",
+            "record({technique}, {f:e}, {pdfs:?}) at α {:?} ({:?}, unit {:?})",
             before.alpha(),
-            before.config().strategy()
+            before.config().strategy(),
+            before.scale_exponent()
         )
     };
-    if let Some(e) = check::sample_error(technique, f, pdfs) {
+    // The model works in the state's unit, as the state does.
+    let unit = check::unit_after(&before, f, pdfs);
+    if let Some(e) = check::sample_error_in_unit(technique, f, pdfs, unit) {
         assert_eq!(result, Err(e), "{}", what());
         assert_eq!(learned, Err(e), "learn({technique}, {f:e}, {pdfs:?})");
         snap.assert_unchanged(&s.mis, "record error");
         return;
     }
+    let f = check::in_unit(f, unit);
     let learning_overflows = check::learning_overflows(&before, technique, f, pdfs);
     let contribution = Contribution::of(before.mixture(), f, pdfs);
     match result {
-        Ok(c) => {
+        Ok(reported) => {
             assert!(
                 !learning_overflows,
                 "{}: recorded though its accumulator overflows",
                 what()
             );
-            contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
+            assert_eq!(s.mis.scale_exponent().unwrap_or(0), unit, "{}: unit", what());
+            // The contribution in the state's unit: exact unless what it
+            // reported is subnormal.
+            let c = check::kept_contribution(reported, unit, &contribution);
+            if unit == 0 || reported.is_normal() {
+                contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
+                assert_eq!(
+                    check::reported(c, 1, unit).map(F::to_bits64),
+                    Some(reported.to_bits64())
+                );
+            }
             assert_eq!(learned, Ok(()), "record succeeded but learn failed");
             for i in 0..N {
                 assert!(
@@ -778,8 +795,14 @@ pub fn record_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, techn
                 .candidates()
                 .iter()
                 .any(|&c| s.one_sample.pushed(c).is_err());
+            // A contribution within range in the unit may still be beyond the
+            // float range in the user's.
+            let beyond = contribution
+                .candidates()
+                .iter()
+                .any(|&c| check::reported(c, 1, unit).is_none_or(|x| !x.is_finite()));
             assert!(
-                learning_overflows || contribution.allows_overflow() || stream_full,
+                learning_overflows || contribution.allows_overflow() || stream_full || beyond,
                 "{}: Overflow, but neither the accumulator, the contribution ({contribution:?}) nor the one-sample stream ({:?}) overflows",
                 what(),
                 s.one_sample
@@ -802,7 +825,8 @@ pub fn learn_checked<const N: usize, F: FuzzFloat>(
     pdfs: &[F; N],
 ) {
     let snap = Snapshot::of(s);
-    let model = check::sample_error(technique, f, pdfs);
+    let unit = check::unit_after(snap.state(), f, pdfs);
+    let model = check::sample_error_in_unit(technique, f, pdfs, unit);
     let result = s.learn(technique, f, pdfs);
     let what = || {
         format!(
@@ -830,7 +854,7 @@ pub fn learn_checked<const N: usize, F: FuzzFloat>(
         (None, Err(e)) => {
             assert_eq!(e, Error::Overflow, "{}", what());
             assert!(
-                refusal_documented(snap.state(), technique, f, pdfs),
+                refusal_documented(snap.state(), technique, check::in_unit(f, unit), pdfs),
                 "{}: Overflow, but the accumulator does not overflow",
                 what()
             );
@@ -866,7 +890,9 @@ pub fn record_batch_checked<const N: usize, F: FuzzFloat>(
     let snap = Snapshot::of(s);
     let batch_before = tracked.batch.clone();
     let batch_bits = check::batch_bits(&tracked.batch);
-    let model = check::sample_error(technique, f, pdfs);
+    // The state checks the sample in its unit, the batch as it comes.
+    let unit = check::unit_after(snap.state(), f, pdfs);
+    let model = check::sample_error_in_unit(technique, f, pdfs, unit).or(check::sample_error(technique, f, pdfs));
     let result = s.record_batch(&mut tracked.batch, technique, f, pdfs);
     let what = || {
         let before = snap.state();
@@ -912,7 +938,7 @@ pub fn record_batch_checked<const N: usize, F: FuzzFloat>(
                     let mut alone = batch_before.clone();
                     let batch_refuses = alone.record(technique, f, pdfs) == Err(Error::Overflow);
                     assert!(
-                        batch_refuses || refusal_documented(snap.state(), technique, f, pdfs),
+                        batch_refuses || refusal_documented(snap.state(), technique, check::in_unit(f, unit), pdfs),
                         "{}: Overflow, but neither the accumulator nor the batch overflows",
                         what()
                     );
@@ -1049,7 +1075,9 @@ pub fn update_checked<const N: usize, F: FuzzFloat>(s: &mut SampleAllocator<N, F
         snap.assert_unchanged(s, "warming-up update");
         return;
     }
-    let moments: [TechniqueMoments<F>; N] = core::array::from_fn(|i| before.moments(i).expect("warm"));
+    // The moments the rule reads: those the state keeps, in its unit.
+    let moments: [TechniqueMoments<F>; N] =
+        core::array::from_fn(|i| before.technique(i).and_then(|t| t.moments()).expect("warm"));
     for m in &moments {
         oracle::moments_valid(m);
     }
@@ -1130,14 +1158,26 @@ pub fn merge_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, other:
     let result = s.mis.merge(&other.mis);
     other_snap.assert_unchanged(&other.mis, "merge changed its argument");
     let before = snap.state();
+    // The other's statistics, in this state's unit (or this state takes the
+    // other's, having none yet).
+    let shift = match (before.scale_exponent(), other.mis.scale_exponent()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0,
+    };
     let techniques_overflow = (0..N).any(|i| {
         let (a, b) = (
             before.technique(i).expect("in range"),
             other.mis.technique(i).expect("in range"),
         );
-        a.merged(b).is_err()
+        b.rescaled(shift).and_then(|b| a.merged(&b)).is_err()
     });
-    let streams = s.one_sample.merged(&other.one_sample);
+    let window_overflows = other
+        .mis
+        .adapter()
+        .window()
+        .iter()
+        .any(|&w| (w.to_f64() * 2f64.powi(2 * shift)).abs() > F::MAX.to_f64());
+    let streams = other.one_sample.rescaled(shift).and_then(|o| s.one_sample.merged(&o));
     let counts_overflow = (0..N).any(|i| {
         before.samples()[i]
             .checked_add(other.mis.samples()[i])
@@ -1164,7 +1204,7 @@ pub fn merge_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, other:
         Err(e) => {
             assert_eq!(e, Error::Overflow, "merge");
             assert!(
-                techniques_overflow || streams.is_err(),
+                techniques_overflow || streams.is_err() || window_overflows,
                 "merge refused with Overflow, but every accumulator combines"
             );
             snap.assert_unchanged(&s.mis, "merge error");

@@ -110,6 +110,40 @@ pub fn technique<F: OracleFloat>(t: &TechniqueAccumulator<F>) {
     }
 }
 
+/// The moments a state reports are those it keeps, in its unit `2^e`, times
+/// `2^e` (the means, `σ_eq`, `M_eq`) and `2^2e` (`m²`, `v`): exactly where the
+/// product is a normal number, never NaN.
+fn reported_moments<F: OracleFloat>(
+    reported: Option<TechniqueMoments<F>>,
+    kept: Option<TechniqueMoments<F>>,
+    unit: Option<i32>,
+) {
+    assert_eq!(reported.is_some(), kept.is_some(), "{reported:?} vs {kept:?}");
+    let (Some(r), Some(k)) = (reported, kept) else { return };
+    let e = unit.unwrap_or(0);
+    let pairs = [
+        (r.mu_eq, k.mu_eq, 1),
+        (r.sigma_eq, k.sigma_eq, 1),
+        (r.m_eq, k.m_eq, 1),
+        (r.mu, k.mu, 1),
+        (r.second_moment, k.second_moment, 2),
+        (r.variance, k.variance, 2),
+    ];
+    for (got, kept, degree) in pairs {
+        assert!(!got.is_nan(), "reported moment NaN from {kept:e}");
+        let want = kept.into_f64() * 2f64.powi(degree * e);
+        let normal = want == 0.0 || (want.abs() >= F::MIN_NORMAL.into_f64() && want.abs() <= F::MAX.into_f64());
+        if normal && want.abs() >= 2f64.powi(-1000) && want.abs() <= 2f64.powi(1000) {
+            assert_eq!(
+                got.into_f64(),
+                F::from_f64(want).into_f64(),
+                "{kept:e} · 2^{}",
+                degree * e
+            );
+        }
+    }
+}
+
 /// What accumulated moments must satisfy to be fed to a rule: all finite, all
 /// but the means non-negative.
 pub fn moments_valid<F: OracleFloat>(m: &TechniqueMoments<F>) {
@@ -137,11 +171,11 @@ pub fn estimate<F: OracleFloat>(e: &Estimate<F>) {
 }
 
 /// Every invariant of a [`SampleAllocator`] with the default estimator: those
-/// of [`allocator_with`], and its estimate, the mean of contributions each at
-/// most `MAX_ABS`, is at most `MAX_ABS` too.
+/// of [`allocator_with`], and its estimate in the state's unit, the mean of
+/// contributions each at most `MAX_ABS` there, is at most `MAX_ABS` too.
 pub fn allocator<const N: usize, F: OracleFloat>(s: &SampleAllocator<N, F>) {
     allocator_with(s);
-    if let Some(e) = s.estimate() {
+    if let Some(e) = Estimator::<N, F>::estimate(s.estimator()) {
         assert!(e.value.abs() <= F::MAX_ABS, "one-sample mean {:e}", e.value);
     }
 }
@@ -161,12 +195,14 @@ pub fn allocator_with<const N: usize, F: OracleFloat, E: Estimator<N, F>>(s: &Sa
         let t = s.technique(i).expect("technique in range");
         assert_eq!(t.count(), *n);
         technique(t);
-        assert_eq!(s.moments(i), t.moments());
+        reported_moments(s.moments(i), t.moments(), s.scale_exponent());
+    }
+    if let Some(e) = s.scale_exponent() {
+        assert!(e.abs() <= if F::NAME == "f64" { 1022 } else { 126 }, "unit 2^{e}");
     }
     assert!(s.technique(N).is_none());
     assert!(s.moments(N).is_none());
-    if let Some(e) = s.estimate() {
-        estimate(&e);
+    if let Some(e) = reported_estimate(s) {
         assert!(e.samples <= F::MAX_COUNT, "{} one-sample contributions", e.samples);
         if e.samples >= 2 {
             assert!(
@@ -212,13 +248,42 @@ pub fn merged_forgetting_allocator<const N: usize, F: OracleFloat, E: Estimator<
         let t = s.technique(i).expect("technique in range");
         assert_eq!(t.count(), *n);
         merged_decaying(t, retention, steps, streams);
-        assert_eq!(s.moments(i), t.moments());
+        reported_moments(s.moments(i), t.moments(), s.scale_exponent());
     }
     assert!(s.technique(N).is_none());
     assert!(s.moments(N).is_none());
-    if let Some(e) = s.estimate() {
-        estimate(&e);
+    reported_estimate(s);
+}
+
+/// The estimate a state reports: its estimator's, one a caller may use
+/// ([`estimate`]), in the state's unit, times `2^e` (value and standard
+/// error; exactly where the product is a normal number, `±∞` only where it
+/// is beyond the float range).
+fn reported_estimate<const N: usize, F: OracleFloat, E: Estimator<N, F>, M: misalloc::Memory<N, F>>(
+    s: &SampleAllocator<N, F, E, M>,
+) -> Option<Estimate<F>> {
+    let kept = s.estimator().estimate();
+    let reported = s.estimate();
+    assert_eq!(kept.is_some(), reported.is_some());
+    let (Some(k), Some(r)) = (kept, reported) else {
+        return None;
+    };
+    estimate(&k);
+    assert_eq!(k.samples, r.samples);
+    let e = s.scale_exponent().unwrap_or(0);
+    for (kept, got) in [(k.value, r.value), (k.standard_error, r.standard_error)] {
+        assert!(!got.is_nan(), "reported {got:e} of {kept:e}");
+        let want = kept.into_f64() * 2f64.powi(e);
+        if want.is_infinite() || want.abs() > F::MAX.into_f64() {
+            assert!(
+                got.is_infinite() && (got > F::ZERO) == (want > 0.0),
+                "{kept:e} · 2^{e}: {got:e}"
+            );
+        } else if want == 0.0 || want.abs() >= F::MIN_NORMAL.into_f64() {
+            assert_eq!(got.into_f64(), F::from_f64(want).into_f64(), "{kept:e} · 2^{e}");
+        }
     }
+    Some(r)
 }
 
 /// A [`DecayingAccumulator`] of retention `λ`: its weights finite and

@@ -224,6 +224,9 @@ fn running_sum_of_squares_overflow_is_overflow() {
     // Each value is below MAX_ABS, but their squared deviations add up past
     // f64::MAX / 2: the sample that would overflow is refused.
     let mut mis = SampleAllocator::<1>::new(Config::new(Rule::MEq)).unwrap();
+    // An ordinary first sample fixes the unit 2^0, relative to which the
+    // limits apply.
+    mis.record(0, 1.0, &[1.0]).unwrap();
     let big = 0.9 * MAX_ABS;
     let mut refused = None;
     for k in 0..1000 {
@@ -646,9 +649,15 @@ fn merge_that_overflows_is_overflow() {
         SampleAllocator::new(config).unwrap(),
         SampleAllocator::new(config).unwrap(),
     );
-    // Each side alone is fine (f/p_0 = ±MAX_ABS, zero deviation); combined,
-    // δ² n_a n_b / n = (2 MAX_ABS)² · 2 = 2^1023 exceeds f64::MAX / 2.
-    for _ in 0..4 {
+    // An ordinary first sample fixes the unit 2^0 on each side. Each side
+    // alone is fine (then f/p_0 = ±MAX_ABS eight times: squared deviations
+    // 8/9 MAX_ABS²); combined, δ² n_a n_b / n = (16/9 MAX_ABS)² · 81/18 ≈ 2^1023.8
+    // exceeds f64::MAX / 2.
+    for side in [&mut a, &mut b] {
+        side.record(0, 1.0, &[1.0, 1.0]).unwrap();
+        assert_eq!(side.scale_exponent(), Some(0));
+    }
+    for _ in 0..8 {
         a.record(0, MAX_ABS, &[1.0, 1.0]).unwrap();
         b.record(0, -MAX_ABS, &[1.0, 1.0]).unwrap();
     }

@@ -582,9 +582,15 @@ impl<const N: usize, F: TestFloat> World<N, F> {
                         prop_assert!(c.is_finite());
                         self.recorded += 1;
                         prop_assert_eq!(self.mis.samples()[t], before.samples()[t] + 1);
-                        // The estimator's ratio stream took exactly the contribution returned.
-                        let pushed = before.estimator().ratio_stream().pushed(c).expect("accepted");
-                        prop_assert!(same_bits(self.mis.estimator().ratio_stream(), &pushed));
+                        // The estimator's ratio stream took exactly the
+                        // contribution returned, in the state's unit (exact
+                        // unless what was returned is subnormal).
+                        let unit = self.mis.scale_exponent().unwrap_or(0);
+                        if unit == 0 || c.abs() >= F::MIN_NORMAL {
+                            let kept = F::from_f64(c.to_f64() * 2f64.powi(-unit));
+                            let pushed = before.estimator().ratio_stream().pushed(kept).expect("accepted");
+                            prop_assert!(same_bits(self.mis.estimator().ratio_stream(), &pushed));
+                        }
                     }
                     Err(_) => unchanged(self, "record error")?,
                 }

@@ -32,6 +32,14 @@ impl Spread {
         self.count += 1;
         self.max_abs = self.max_abs.max(x.abs());
     }
+
+    /// The spread of the same values in a state's unit `2^unit`.
+    fn in_unit(self, unit: i32) -> Self {
+        Spread {
+            max_abs: self.max_abs * 2f64.powi(-unit),
+            ..self
+        }
+    }
 }
 
 /// A sequential (Welford) pass and a merge (Chan et al.) of two Welford passes
@@ -104,6 +112,11 @@ fn merge_matches_sequential<const N: usize, F: TestFloat>(
     let mut own = [Spread::default(); N];
     let mut contributions = Spread::default();
     for (k, raw) in raws.iter().enumerate() {
+        if k == split && k > 0 {
+            // The second worker is a fork of the first, taken when it starts:
+            // it shares the first's unit, as a parallel loop's workers do.
+            second = first.fork();
+        }
         let (t, f, p) = stream.realise_as::<N, F>(raw);
         let half = if k < split { &mut first } else { &mut second };
         let a = sequential.record(t, f, &p);
@@ -120,17 +133,21 @@ fn merge_matches_sequential<const N: usize, F: TestFloat>(
     merged.merge(&second)?;
     prop_assert_eq!(merged.samples(), sequential.samples());
     prop_assert_eq!(bits(merged.alpha()), bits(sequential.alpha()));
+    // Both keep their streams in the unit the stream's first sample fixed.
+    prop_assert_eq!(merged.scale_exponent(), sequential.scale_exponent());
+    let unit = sequential.scale_exponent().unwrap_or(0);
     for i in 0..N {
         let (s, m) = (sequential.technique(i).unwrap(), merged.technique(i).unwrap());
-        assert_streams_close(&s.balance_stream(), &m.balance_stream(), balance[i])?;
-        assert_streams_close(&s.own_stream(), &m.own_stream(), own[i])?;
+        assert_streams_close(&s.balance_stream(), &m.balance_stream(), balance[i].in_unit(unit))?;
+        assert_streams_close(&s.own_stream(), &m.own_stream(), own[i].in_unit(unit))?;
     }
     match (sequential.estimate(), merged.estimate()) {
         (None, None) => {}
         (Some(s), Some(m)) => {
             prop_assert_eq!(s.samples, m.samples);
             let n = s.samples as f64;
-            let subnormal = 8.0 * n * F::subnormal_step();
+            // The subnormal steps are those of the state's unit.
+            let subnormal = 8.0 * n * F::subnormal_step() * 2f64.powi(unit);
             let mean_tolerance = 8.0 * n * F::eps() * contributions.max_abs + subnormal;
             prop_assert!(
                 (s.value.to_f64() - m.value.to_f64()).abs() <= mean_tolerance,
@@ -140,12 +157,16 @@ fn merge_matches_sequential<const N: usize, F: TestFloat>(
                 // `se² n (n − 1)` is the sum of squared deviations, recovered
                 // with a further `≤ 6u` relative rounding (the crate's
                 // division by `n − 1` and by `n` and its sqrt, squared here).
+                // In units of the largest contribution, so that nothing
+                // overflows in `f64` (contributions reach `MAX_ABS · 2^e`)
+                // and the subnormal steps of the state's unit count.
+                let max = contributions.max_abs.max(f64::MIN_POSITIVE);
                 let ssd = |e: Estimate<F>| {
-                    let se = e.standard_error.to_f64();
+                    let se = e.standard_error.to_f64() / max;
                     se * se * n * (n - 1.0)
                 };
-                let ssd_tolerance =
-                    16.0 * n * n * F::eps() * contributions.max_abs.powi(2) + 6.0 * F::eps() * ssd(s) + subnormal;
+                let subnormal_ssd = 8.0 * n * F::subnormal_step() * (2f64.powi(unit) / max).powi(2);
+                let ssd_tolerance = 16.0 * n * n * F::eps() + 6.0 * F::eps() * ssd(s) + subnormal_ssd;
                 prop_assert!((ssd(s) - ssd(m)).abs() <= ssd_tolerance, "{s:?} vs {m:?}");
             }
         }

@@ -23,6 +23,7 @@ mod exact;
 mod float;
 mod forgetting;
 mod merge;
+mod scale;
 mod selection;
 mod sequence;
 mod state_machine;

@@ -210,12 +210,14 @@ pub(super) fn steps(n: usize) -> impl Strategy<Value = Vec<Option<Raw>>> {
 }
 
 /// Scaling `f` by `2^k` scales every stream value `f/S`, `f/p_i`, `f/q_α`
-/// exactly, hence (Welford uses only `+ − × ÷`, each commuting with exact
-/// power-of-two scaling, and `sqrt(4^k x) = 2^k sqrt(x)` exactly) every mean by
-/// `2^k`, every sum of squared deviations by `4^k`, and every rule weight by a
-/// common power of two that the normalisation removes: α is bit-identical.
-/// `|k| ≤ 60` keeps every value of these streams far from overflow and from
-/// the subnormal range.
+/// exactly (in the state's unit, a power of two of its own), hence (Welford
+/// uses only `+ − × ÷`, each commuting with exact power-of-two scaling, and
+/// `sqrt(4^k x) = 2^k sqrt(x)` exactly) every mean by `2^k`, every sum of
+/// squared deviations by `4^k`, and every rule weight by a common power of
+/// two that the normalisation removes: α is bit-identical, and the reported
+/// moments scale by `2^k` and `4^k`. `|k| ≤ 60` keeps every value far from
+/// overflow and from the subnormal range (the whole range, over every
+/// estimator and memory and in `f32`: `properties::scale`).
 fn scaling_by_power_of_two<const N: usize>(
     config: Config<N>,
     stream: Stream,
@@ -226,13 +228,18 @@ fn scaling_by_power_of_two<const N: usize>(
     scaled_runs(config, stream, scale, steps, |a, b| {
         prop_assert_eq!(bits(a.alpha()), bits(b.alpha()));
         for i in 0..N {
-            let (x, y) = (a.technique(i).unwrap(), b.technique(i).unwrap());
-            for (s, t) in [
-                (x.balance_stream(), y.balance_stream()),
-                (x.own_stream(), y.own_stream()),
-            ] {
-                prop_assert_eq!((s.mean() * scale).to_bits(), t.mean().to_bits());
-                prop_assert_eq!((s.sum_sq_dev() * scale * scale).to_bits(), t.sum_sq_dev().to_bits());
+            if let (Some(x), Some(y)) = (a.moments(i), b.moments(i)) {
+                for (s, t) in [
+                    (x.mu_eq, y.mu_eq),
+                    (x.sigma_eq, y.sigma_eq),
+                    (x.m_eq, y.m_eq),
+                    (x.mu, y.mu),
+                ] {
+                    prop_assert_eq!((s * scale).to_bits(), t.to_bits());
+                }
+                for (s, t) in [(x.second_moment, y.second_moment), (x.variance, y.variance)] {
+                    prop_assert_eq!((s * scale * scale).to_bits(), t.to_bits());
+                }
             }
         }
         prop_assert_eq!(
