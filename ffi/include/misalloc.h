@@ -18,12 +18,21 @@
  * Checked before any byte of a state is read: null pointers, the block's
  * alignment, its 16-byte tag (magic, kind = N, float type, estimator, ABI
  * version, live marker, check word): uninitialised or garbage blocks,
- * states of another type, released states. Not catchable (undefined
- * behaviour, as anywhere in C): pointers to memory that is not yours, blocks
- * or arrays (pdfs, alpha, counts) shorter than their size, a block whose
- * bytes were overwritten behind an intact tag (or uninitialised memory that
- * happens to hold one; freed memory that held a state and was not released
- * may), and two threads on one state at once (fork and merge instead).
+ * states of another type, released states. Then, on every call but
+ * ..._release, what is cheap to check of the state behind the tag (alpha
+ * finite, at least the floor, on the simplex within 4 N epsilon; means and
+ * sums of squares finite and in bounds; estimator samples no more than the
+ * techniques'; a valid configuration): MISALLOC_ERROR_CORRUPT_STATE if not.
+ * A configuration starts with an 8-byte tag (magic, kind = N, float type,
+ * ABI version) that ..._default writes and ..._init checks before it reads
+ * the rest: MISALLOC_ERROR_NOT_A_CONFIG, MISALLOC_ERROR_WRONG_CONFIG_TYPE.
+ * Not catchable (undefined behaviour, as anywhere in C): pointers to memory
+ * that is not yours, blocks, configurations or arrays (pdfs, alpha, counts)
+ * shorter than their size, bytes overwritten behind an intact tag that pass
+ * the check (enum and flag fields above all; or uninitialised memory that
+ * happens to hold a tag; freed memory that held a state and was not
+ * released may), and two threads on one state at once (fork and merge
+ * instead).
  *
  * Results are those of the Rust API (misalloc::SampleAllocator) bit for bit;
  * build C code that must match them with -ffp-contract=off.
@@ -53,10 +62,14 @@
 // `MISALLOC_ERROR_MISALIGNED_STATE`.
 #define MISALLOC_STATE_ALIGN 8
 
-// The version of the block layout and of the tag; part of every block's
-// kind, so that a block written by a library of another layout version is
-// `MISALLOC_ERROR_WRONG_STATE_TYPE`, never reinterpreted.
-#define MISALLOC_ABI_VERSION 1
+// The version of the block and configuration layouts and of their tags;
+// part of every block's and configuration's kind, so that one written by a
+// library of another layout version is `MISALLOC_ERROR_WRONG_STATE_TYPE`
+// (`MISALLOC_ERROR_WRONG_CONFIG_TYPE`), never reinterpreted.
+#define MISALLOC_ABI_VERSION 2
+
+// "MCFG": the first word of every configuration that `..._default` filled in.
+#define CONFIG_MAGIC 1296254535
 
 // The size in bytes of a `misalloc_state2_f64` block.
 #define MISALLOC_STATE2_F64_SIZE 192
@@ -116,8 +129,15 @@ typedef int32_t misalloc_status;
 typedef uint32_t misalloc_strategy;
 
 // The configuration of a state of 2 techniques in `double` (`misalloc::Config<2, f64>`):
-// fill it with `misalloc_config2_f64_default`, then change what you need.
+// fill it with `misalloc_config2_f64_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config2_f64_default` writes and `..._init` checks
+// before it reads the rest: a configuration not filled in by `misalloc_config2_f64_default` is
+// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 typedef struct misalloc_config2_f64 {
+  // Set by `misalloc_config2_f64_default`; do not change.
+  uint32_t magic;
+  // Set by `misalloc_config2_f64_default` (`N`, float type, ABI version); do not change.
+  uint32_t kind;
   // A `MISALLOC_STRATEGY_*` code.
   misalloc_strategy strategy;
   // Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -166,8 +186,15 @@ typedef struct MISALLOC_ALIGNED(8) misalloc_cv_state2_f64 {
 } misalloc_cv_state2_f64;
 
 // The configuration of a state of 3 techniques in `double` (`misalloc::Config<3, f64>`):
-// fill it with `misalloc_config3_f64_default`, then change what you need.
+// fill it with `misalloc_config3_f64_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config3_f64_default` writes and `..._init` checks
+// before it reads the rest: a configuration not filled in by `misalloc_config3_f64_default` is
+// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 typedef struct misalloc_config3_f64 {
+  // Set by `misalloc_config3_f64_default`; do not change.
+  uint32_t magic;
+  // Set by `misalloc_config3_f64_default` (`N`, float type, ABI version); do not change.
+  uint32_t kind;
   // A `MISALLOC_STRATEGY_*` code.
   misalloc_strategy strategy;
   // Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -203,8 +230,15 @@ typedef struct MISALLOC_ALIGNED(8) misalloc_cv_state3_f64 {
 } misalloc_cv_state3_f64;
 
 // The configuration of a state of 4 techniques in `double` (`misalloc::Config<4, f64>`):
-// fill it with `misalloc_config4_f64_default`, then change what you need.
+// fill it with `misalloc_config4_f64_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config4_f64_default` writes and `..._init` checks
+// before it reads the rest: a configuration not filled in by `misalloc_config4_f64_default` is
+// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 typedef struct misalloc_config4_f64 {
+  // Set by `misalloc_config4_f64_default`; do not change.
+  uint32_t magic;
+  // Set by `misalloc_config4_f64_default` (`N`, float type, ABI version); do not change.
+  uint32_t kind;
   // A `MISALLOC_STRATEGY_*` code.
   misalloc_strategy strategy;
   // Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -240,8 +274,15 @@ typedef struct MISALLOC_ALIGNED(8) misalloc_cv_state4_f64 {
 } misalloc_cv_state4_f64;
 
 // The configuration of a state of 8 techniques in `double` (`misalloc::Config<8, f64>`):
-// fill it with `misalloc_config8_f64_default`, then change what you need.
+// fill it with `misalloc_config8_f64_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config8_f64_default` writes and `..._init` checks
+// before it reads the rest: a configuration not filled in by `misalloc_config8_f64_default` is
+// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 typedef struct misalloc_config8_f64 {
+  // Set by `misalloc_config8_f64_default`; do not change.
+  uint32_t magic;
+  // Set by `misalloc_config8_f64_default` (`N`, float type, ABI version); do not change.
+  uint32_t kind;
   // A `MISALLOC_STRATEGY_*` code.
   misalloc_strategy strategy;
   // Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -277,8 +318,15 @@ typedef struct MISALLOC_ALIGNED(8) misalloc_cv_state8_f64 {
 } misalloc_cv_state8_f64;
 
 // The configuration of a state of 2 techniques in `float` (`misalloc::Config<2, f32>`):
-// fill it with `misalloc_config2_f32_default`, then change what you need.
+// fill it with `misalloc_config2_f32_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config2_f32_default` writes and `..._init` checks
+// before it reads the rest: a configuration not filled in by `misalloc_config2_f32_default` is
+// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 typedef struct misalloc_config2_f32 {
+  // Set by `misalloc_config2_f32_default`; do not change.
+  uint32_t magic;
+  // Set by `misalloc_config2_f32_default` (`N`, float type, ABI version); do not change.
+  uint32_t kind;
   // A `MISALLOC_STRATEGY_*` code.
   misalloc_strategy strategy;
   // Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -324,8 +372,15 @@ typedef struct MISALLOC_ALIGNED(8) misalloc_cv_state2_f32 {
 } misalloc_cv_state2_f32;
 
 // The configuration of a state of 3 techniques in `float` (`misalloc::Config<3, f32>`):
-// fill it with `misalloc_config3_f32_default`, then change what you need.
+// fill it with `misalloc_config3_f32_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config3_f32_default` writes and `..._init` checks
+// before it reads the rest: a configuration not filled in by `misalloc_config3_f32_default` is
+// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 typedef struct misalloc_config3_f32 {
+  // Set by `misalloc_config3_f32_default`; do not change.
+  uint32_t magic;
+  // Set by `misalloc_config3_f32_default` (`N`, float type, ABI version); do not change.
+  uint32_t kind;
   // A `MISALLOC_STRATEGY_*` code.
   misalloc_strategy strategy;
   // Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -361,8 +416,15 @@ typedef struct MISALLOC_ALIGNED(8) misalloc_cv_state3_f32 {
 } misalloc_cv_state3_f32;
 
 // The configuration of a state of 4 techniques in `float` (`misalloc::Config<4, f32>`):
-// fill it with `misalloc_config4_f32_default`, then change what you need.
+// fill it with `misalloc_config4_f32_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config4_f32_default` writes and `..._init` checks
+// before it reads the rest: a configuration not filled in by `misalloc_config4_f32_default` is
+// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 typedef struct misalloc_config4_f32 {
+  // Set by `misalloc_config4_f32_default`; do not change.
+  uint32_t magic;
+  // Set by `misalloc_config4_f32_default` (`N`, float type, ABI version); do not change.
+  uint32_t kind;
   // A `MISALLOC_STRATEGY_*` code.
   misalloc_strategy strategy;
   // Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -398,8 +460,15 @@ typedef struct MISALLOC_ALIGNED(8) misalloc_cv_state4_f32 {
 } misalloc_cv_state4_f32;
 
 // The configuration of a state of 8 techniques in `float` (`misalloc::Config<8, f32>`):
-// fill it with `misalloc_config8_f32_default`, then change what you need.
+// fill it with `misalloc_config8_f32_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config8_f32_default` writes and `..._init` checks
+// before it reads the rest: a configuration not filled in by `misalloc_config8_f32_default` is
+// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 typedef struct misalloc_config8_f32 {
+  // Set by `misalloc_config8_f32_default`; do not change.
+  uint32_t magic;
+  // Set by `misalloc_config8_f32_default` (`N`, float type, ABI version); do not change.
+  uint32_t kind;
   // A `MISALLOC_STRATEGY_*` code.
   misalloc_strategy strategy;
   // Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -530,6 +599,24 @@ typedef struct MISALLOC_ALIGNED(8) misalloc_cv_state8_f32 {
 // `None`): no sample yet, or (control variates) too few for a fit.
 #define MISALLOC_ERROR_NO_ESTIMATE 106
 
+// A configuration passed to `..._init` that `..._default` did not fill in:
+// uninitialised, zeroed or built field by field (its `magic` word is wrong).
+#define MISALLOC_ERROR_NOT_A_CONFIG 107
+
+// A configuration of another type passed to `..._init`: another `N` or float
+// type (a `misalloc_config3_f64` passed to `misalloc_state2_f64_init`
+// through a cast, say), or another ABI version. Checked on the first 8
+// bytes, before the rest is read, so a smaller configuration is not read past.
+#define MISALLOC_ERROR_WRONG_CONFIG_TYPE 108
+
+// A block whose tag is intact but whose state fails the check every call
+// makes before it uses a state: `α` not finite, below the floor or off the
+// simplex (`|Σ α − 1| > 4Nε`), a mean or sum of squares no state holds
+// (non-finite, out of its bounds), more estimator samples than technique
+// samples, or an invalid configuration (costs, floor, warm-up). Its bytes
+// were overwritten behind the tag; nothing is written, nothing changes.
+#define MISALLOC_ERROR_CORRUPT_STATE 109
+
 // `Rule::Equal`: equal weights.
 #define MISALLOC_STRATEGY_EQUAL 0
 
@@ -595,9 +682,10 @@ misalloc_status misalloc_config2_f64_default(misalloc_strategy strategy, struct 
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -607,8 +695,9 @@ misalloc_status misalloc_state2_f64_init(struct misalloc_state2_f64 *state, cons
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -695,7 +784,8 @@ misalloc_status misalloc_state2_f64_cost_budget(const struct misalloc_state2_f64
 // The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -756,9 +846,10 @@ misalloc_status misalloc_state2_f64_samples(const struct misalloc_state2_f64 *st
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -768,8 +859,9 @@ misalloc_status misalloc_cv_state2_f64_init(struct misalloc_cv_state2_f64 *state
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -856,7 +948,8 @@ misalloc_status misalloc_cv_state2_f64_cost_budget(const struct misalloc_cv_stat
 // The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -926,9 +1019,10 @@ misalloc_status misalloc_config3_f64_default(misalloc_strategy strategy, struct 
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -938,8 +1032,9 @@ misalloc_status misalloc_state3_f64_init(struct misalloc_state3_f64 *state, cons
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -1026,7 +1121,8 @@ misalloc_status misalloc_state3_f64_cost_budget(const struct misalloc_state3_f64
 // The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -1087,9 +1183,10 @@ misalloc_status misalloc_state3_f64_samples(const struct misalloc_state3_f64 *st
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -1099,8 +1196,9 @@ misalloc_status misalloc_cv_state3_f64_init(struct misalloc_cv_state3_f64 *state
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -1187,7 +1285,8 @@ misalloc_status misalloc_cv_state3_f64_cost_budget(const struct misalloc_cv_stat
 // The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -1257,9 +1356,10 @@ misalloc_status misalloc_config4_f64_default(misalloc_strategy strategy, struct 
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -1269,8 +1369,9 @@ misalloc_status misalloc_state4_f64_init(struct misalloc_state4_f64 *state, cons
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -1357,7 +1458,8 @@ misalloc_status misalloc_state4_f64_cost_budget(const struct misalloc_state4_f64
 // The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -1418,9 +1520,10 @@ misalloc_status misalloc_state4_f64_samples(const struct misalloc_state4_f64 *st
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -1430,8 +1533,9 @@ misalloc_status misalloc_cv_state4_f64_init(struct misalloc_cv_state4_f64 *state
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -1518,7 +1622,8 @@ misalloc_status misalloc_cv_state4_f64_cost_budget(const struct misalloc_cv_stat
 // The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -1588,9 +1693,10 @@ misalloc_status misalloc_config8_f64_default(misalloc_strategy strategy, struct 
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -1600,8 +1706,9 @@ misalloc_status misalloc_state8_f64_init(struct misalloc_state8_f64 *state, cons
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -1688,7 +1795,8 @@ misalloc_status misalloc_state8_f64_cost_budget(const struct misalloc_state8_f64
 // The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -1749,9 +1857,10 @@ misalloc_status misalloc_state8_f64_samples(const struct misalloc_state8_f64 *st
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -1761,8 +1870,9 @@ misalloc_status misalloc_cv_state8_f64_init(struct misalloc_cv_state8_f64 *state
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -1849,7 +1959,8 @@ misalloc_status misalloc_cv_state8_f64_cost_budget(const struct misalloc_cv_stat
 // The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -1919,9 +2030,10 @@ misalloc_status misalloc_config2_f32_default(misalloc_strategy strategy, struct 
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -1931,8 +2043,9 @@ misalloc_status misalloc_state2_f32_init(struct misalloc_state2_f32 *state, cons
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -2019,7 +2132,8 @@ misalloc_status misalloc_state2_f32_cost_budget(const struct misalloc_state2_f32
 // The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -2080,9 +2194,10 @@ misalloc_status misalloc_state2_f32_samples(const struct misalloc_state2_f32 *st
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -2092,8 +2207,9 @@ misalloc_status misalloc_cv_state2_f32_init(struct misalloc_cv_state2_f32 *state
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -2180,7 +2296,8 @@ misalloc_status misalloc_cv_state2_f32_cost_budget(const struct misalloc_cv_stat
 // The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -2250,9 +2367,10 @@ misalloc_status misalloc_config3_f32_default(misalloc_strategy strategy, struct 
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -2262,8 +2380,9 @@ misalloc_status misalloc_state3_f32_init(struct misalloc_state3_f32 *state, cons
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -2350,7 +2469,8 @@ misalloc_status misalloc_state3_f32_cost_budget(const struct misalloc_state3_f32
 // The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -2411,9 +2531,10 @@ misalloc_status misalloc_state3_f32_samples(const struct misalloc_state3_f32 *st
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -2423,8 +2544,9 @@ misalloc_status misalloc_cv_state3_f32_init(struct misalloc_cv_state3_f32 *state
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -2511,7 +2633,8 @@ misalloc_status misalloc_cv_state3_f32_cost_budget(const struct misalloc_cv_stat
 // The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -2581,9 +2704,10 @@ misalloc_status misalloc_config4_f32_default(misalloc_strategy strategy, struct 
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -2593,8 +2717,9 @@ misalloc_status misalloc_state4_f32_init(struct misalloc_state4_f32 *state, cons
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -2681,7 +2806,8 @@ misalloc_status misalloc_state4_f32_cost_budget(const struct misalloc_state4_f32
 // The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -2742,9 +2868,10 @@ misalloc_status misalloc_state4_f32_samples(const struct misalloc_state4_f32 *st
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -2754,8 +2881,9 @@ misalloc_status misalloc_cv_state4_f32_init(struct misalloc_cv_state4_f32 *state
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -2842,7 +2970,8 @@ misalloc_status misalloc_cv_state4_f32_cost_budget(const struct misalloc_cv_stat
 // The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -2912,9 +3041,10 @@ misalloc_status misalloc_config8_f32_default(misalloc_strategy strategy, struct 
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -2924,8 +3054,9 @@ misalloc_status misalloc_state8_f32_init(struct misalloc_state8_f32 *state, cons
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -3012,7 +3143,8 @@ misalloc_status misalloc_state8_f32_cost_budget(const struct misalloc_state8_f32
 // The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //
@@ -3073,9 +3205,10 @@ misalloc_status misalloc_state8_f32_samples(const struct misalloc_state8_f32 *st
 // Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 // `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 //
-// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-// on error `state` is not written.
+// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 //
 // # Safety
 //
@@ -3085,8 +3218,9 @@ misalloc_status misalloc_cv_state8_f32_init(struct misalloc_cv_state8_f32 *state
 // Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 // until it is initialised again. Nothing to free: the library never allocates.
 //
-// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+// state behind the tag is not checked (a corrupt state can be released).
 //
 // # Safety
 //
@@ -3173,7 +3307,8 @@ misalloc_status misalloc_cv_state8_f32_cost_budget(const struct misalloc_cv_stat
 // The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 //
 // Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-// (Rust's `None`); on error nothing is written.
+// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+// only a corrupt state gives); on error nothing is written.
 //
 // # Safety
 //

@@ -9,8 +9,10 @@ use core::ptr;
 use misalloc::{ControlVariates, Estimator, Float, RunningMoments, SampleAllocator};
 
 use crate::{
-    misalloc_status, MISALLOC_ABI_VERSION, MISALLOC_ERROR_MISALIGNED_STATE, MISALLOC_ERROR_NOT_A_STATE,
-    MISALLOC_ERROR_NULL_POINTER, MISALLOC_ERROR_RELEASED_STATE, MISALLOC_ERROR_WRONG_STATE_TYPE, MISALLOC_STATE_ALIGN,
+    misalloc_status, MISALLOC_ABI_VERSION, MISALLOC_ERROR_CORRUPT_STATE, MISALLOC_ERROR_MISALIGNED_STATE,
+    MISALLOC_ERROR_NOT_A_CONFIG, MISALLOC_ERROR_NOT_A_STATE, MISALLOC_ERROR_NULL_POINTER,
+    MISALLOC_ERROR_RELEASED_STATE, MISALLOC_ERROR_WRONG_CONFIG_TYPE, MISALLOC_ERROR_WRONG_STATE_TYPE,
+    MISALLOC_STATE_ALIGN,
 };
 
 /// "MISA": the first word of every block that holds or held a state.
@@ -43,10 +45,19 @@ pub struct Slot<S> {
     state: S,
 }
 
+/// "MCFG": the first word of every configuration that `..._default` filled in.
+pub const CONFIG_MAGIC: u32 = 0x4D43_4647;
+
 /// The float types of the C API.
 pub trait FfiFloat: Float {
     /// Its code in a block's kind.
     const CODE: u32;
+    /// The machine epsilon, as an `f64`.
+    const EPSILON: f64;
+    /// Half the largest finite value (the bound of every running sum), as an `f64`.
+    const HALF_MAX: f64;
+    /// The value as an `f64` (exact).
+    fn wide(self) -> f64;
     /// Its C estimate type.
     type CEstimate: Copy;
     /// The C form of an estimate.
@@ -55,6 +66,11 @@ pub trait FfiFloat: Float {
 
 impl FfiFloat for f64 {
     const CODE: u32 = 1;
+    const EPSILON: f64 = f64::EPSILON;
+    const HALF_MAX: f64 = f64::MAX / 2.0;
+    fn wide(self) -> f64 {
+        self
+    }
     type CEstimate = crate::misalloc_estimate_f64;
     fn c_estimate(e: misalloc::Estimate<f64>) -> Self::CEstimate {
         crate::misalloc_estimate_f64 {
@@ -67,6 +83,11 @@ impl FfiFloat for f64 {
 
 impl FfiFloat for f32 {
     const CODE: u32 = 2;
+    const EPSILON: f64 = f32::EPSILON as f64;
+    const HALF_MAX: f64 = (f32::MAX / 2.0) as f64;
+    fn wide(self) -> f64 {
+        f64::from(self)
+    }
     type CEstimate = crate::misalloc_estimate_f32;
     fn c_estimate(e: misalloc::Estimate<f32>) -> Self::CEstimate {
         crate::misalloc_estimate_f32 {
@@ -77,18 +98,108 @@ impl FfiFloat for f32 {
     }
 }
 
+/// Finite and at most `MAX / 2` in magnitude: the bound of every running sum.
+fn half_bounded<F: FfiFloat>(x: F) -> bool {
+    x.wide().abs() <= F::HALF_MAX
+}
+
+/// `+0.0`, the value of every field of an empty stream.
+fn positive_zero<F: FfiFloat>(x: F) -> bool {
+    x.wide().to_bits() == 0
+}
+
+/// A stream a state can hold: the mean finite and at most `MAX_ABS` in
+/// magnitude, the sum of squared deviations in `[0, MAX / 2]`, both `+0`
+/// when empty (the checks of a decoded checkpoint, but the `f32` carry's).
+fn stream_valid<F: FfiFloat>(count: u64, mean: F, sum_sq_dev: F) -> bool {
+    let s = sum_sq_dev.wide();
+    mean.wide().abs() <= F::MAX_ABS.wide()
+        && (0.0..=F::HALF_MAX).contains(&s)
+        && (count > 0 || (positive_zero(mean) && positive_zero(sum_sq_dev)))
+}
+
 /// The estimators of the C API.
-pub trait FfiEstimator<const N: usize, F: Float>: Estimator<N, F> {
+pub trait FfiEstimator<const N: usize, F: FfiFloat>: Estimator<N, F> {
     /// Its code in a block's kind.
     const CODE: u32;
+    /// Whether its fields are ones a state can hold, checked in time linear
+    /// in its size, for a state whose techniques hold `samples` samples in
+    /// all (an estimator never holds more: `learn` feeds the techniques
+    /// alone, `take_estimate` empties the estimator alone).
+    fn consistent(&self, samples: u64) -> bool;
 }
 
-impl<const N: usize, F: Float> FfiEstimator<N, F> for RunningMoments<F> {
+impl<const N: usize, F: FfiFloat> FfiEstimator<N, F> for RunningMoments<F> {
     const CODE: u32 = 1;
+    fn consistent(&self, samples: u64) -> bool {
+        self.count() <= samples && stream_valid(self.count(), self.mean(), self.sum_sq_dev())
+    }
 }
 
-impl<const N: usize, F: Float> FfiEstimator<N, F> for ControlVariates<N, F> {
+impl<const N: usize, F: FfiFloat> FfiEstimator<N, F> for ControlVariates<N, F> {
     const CODE: u32 = 2;
+    fn consistent(&self, samples: u64) -> bool {
+        let y = self.ratio_stream();
+        if self.count() > samples || !stream_valid(y.count(), y.mean(), y.sum_sq_dev()) {
+            return false;
+        }
+        let c = self.co_moments();
+        let mut fine = c.z_mean.iter().chain(&c.zy_sum_dev).all(|&z| half_bounded(z));
+        for (j, row) in c.z_sum_sq_dev.iter().enumerate() {
+            for (k, &x) in row.iter().enumerate() {
+                fine &= match k.cmp(&j) {
+                    core::cmp::Ordering::Less => true, // never read
+                    core::cmp::Ordering::Equal => half_bounded(x) && x.wide() >= 0.0,
+                    core::cmp::Ordering::Greater => half_bounded(x),
+                };
+            }
+        }
+        fine
+    }
+}
+
+/// The checks every call makes of a state after its tag's, in time linear
+/// in `N` (plus the `N²` co-moments of control variates): a valid
+/// configuration (`Config::validate`, a warm-up of at least 2); `α` finite,
+/// at least the floor, at most `1 + 4Nε` each and `|Σ α − 1| ≤ 4Nε` (the sum
+/// in index order, as a decoded checkpoint is checked: every `α` a run
+/// reaches is within it); every technique's streams ones a state can hold;
+/// the estimator's too, with no more samples than the techniques'.
+/// `MISALLOC_ERROR_CORRUPT_STATE` otherwise.
+fn consistent<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
+    state: &SampleAllocator<N, F, E>,
+) -> Result<(), misalloc_status> {
+    let config = state.config();
+    let mut fine = config.validate().is_ok() && config.warmup().samples() >= 2;
+    #[allow(clippy::cast_precision_loss)] // N ≤ 255.
+    let tolerance = 4.0 * N as f64 * F::EPSILON;
+    let floor = config.floor();
+    let mut sum = F::default();
+    for &a in state.alpha() {
+        // `a ≥ floor ≥ 0` is false for NaN; `≤ 1 + tolerance` for `+∞`.
+        fine &= a >= floor && a.wide() <= 1.0 + tolerance;
+        sum += a;
+    }
+    fine &= (sum.wide() - 1.0).abs() <= tolerance;
+    let mut samples = 0_u64;
+    for i in 0..N {
+        match state.technique(i) {
+            Some(t) => {
+                let count = t.count();
+                samples = samples.saturating_add(count);
+                let (eq, own) = (t.balance_stream(), t.own_stream());
+                fine &= stream_valid(count, eq.mean(), eq.sum_sq_dev())
+                    && stream_valid(count, own.mean(), own.sum_sq_dev());
+            }
+            None => fine = false,
+        }
+    }
+    fine &= state.estimator().consistent(samples);
+    if fine {
+        Ok(())
+    } else {
+        Err(MISALLOC_ERROR_CORRUPT_STATE)
+    }
 }
 
 /// The state type of a block, and its tag's kind.
@@ -141,7 +252,8 @@ unsafe fn tag_of<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(block: *con
     }
 }
 
-/// The state in a checked block, shared.
+/// The state in a checked block, shared: the tag checked, then the state
+/// (`MISALLOC_ERROR_CORRUPT_STATE` for one that fails [`consistent`]).
 ///
 /// # Safety
 ///
@@ -156,10 +268,12 @@ pub unsafe fn state_ref<'a, const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
     // SAFETY: aligned and big enough (`fits`, asserted for every block type);
     // the tag says `..._init` or `..._fork` wrote a state of this type there
     // (what this cannot rule out is the crate documentation's list).
-    Ok(unsafe { &(*slot).state })
+    let state = unsafe { &(*slot).state };
+    consistent(state)?;
+    Ok(state)
 }
 
-/// The state in a checked block, exclusive.
+/// The state in a checked block, exclusive (checked as by [`state_ref`]).
 ///
 /// # Safety
 ///
@@ -172,7 +286,9 @@ pub unsafe fn state_mut<'a, const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
     unsafe { tag_of::<N, F, E>(block)? };
     let slot = block.cast::<Slot<SampleAllocator<N, F, E>>>();
     // SAFETY: as in `state_ref`, and exclusive by the caller's contract.
-    Ok(unsafe { &mut (*slot).state })
+    let state = unsafe { &mut (*slot).state };
+    consistent(state)?;
+    Ok(state)
 }
 
 /// Checks that `block` may receive a new state (not null, aligned); its
@@ -228,4 +344,33 @@ pub unsafe fn release<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
         )
     };
     Ok(())
+}
+
+/// The tag of a configuration of `N` techniques in `F`: its magic number and kind.
+pub const fn config_tag<const N: usize, F: FfiFloat>() -> [u32; 2] {
+    #[allow(clippy::cast_possible_truncation)] // N ≤ 255: asserted below.
+    let kind = {
+        assert!(N <= 255);
+        (MISALLOC_ABI_VERSION << 24) | (F::CODE << 8) | (N as u32)
+    };
+    [CONFIG_MAGIC, kind]
+}
+
+/// Checks the tag (the first 8 bytes) of a configuration, before any other
+/// byte of it is read.
+///
+/// # Safety
+///
+/// `config` is not null and points to at least 8 readable bytes.
+pub unsafe fn config_tag_check<const N: usize, F: FfiFloat>(config: *const u8) -> Result<(), misalloc_status> {
+    // SAFETY: by the contract; any bits are valid `u32`s; read unaligned.
+    let [magic, kind] = unsafe { ptr::read_unaligned(config.cast::<[u32; 2]>()) };
+    let [want_magic, want_kind] = config_tag::<N, F>();
+    if magic != want_magic {
+        Err(MISALLOC_ERROR_NOT_A_CONFIG)
+    } else if kind != want_kind {
+        Err(MISALLOC_ERROR_WRONG_CONFIG_TYPE)
+    } else {
+        Ok(())
+    }
 }

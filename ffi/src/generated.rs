@@ -11,10 +11,17 @@ use crate::ops::{self, CConfig};
 use crate::{misalloc_estimate_f32, misalloc_estimate_f64, misalloc_status, misalloc_strategy, misalloc_update};
 
 /// The configuration of a state of 2 techniques in `double` (`misalloc::Config<2, f64>`):
-/// fill it with `misalloc_config2_f64_default`, then change what you need.
+/// fill it with `misalloc_config2_f64_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+/// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config2_f64_default` writes and `..._init` checks
+/// before it reads the rest: a configuration not filled in by `misalloc_config2_f64_default` is
+/// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct misalloc_config2_f64 {
+    /// Set by `misalloc_config2_f64_default`; do not change.
+    pub magic: u32,
+    /// Set by `misalloc_config2_f64_default` (`N`, float type, ABI version); do not change.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: misalloc_strategy,
     /// Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -28,6 +35,9 @@ pub struct misalloc_config2_f64 {
 const _: () = {
     assert!(size_of::<misalloc_config2_f64>() == size_of::<CConfig<2, f64>>());
     assert!(align_of::<misalloc_config2_f64>() == align_of::<CConfig<2, f64>>());
+    assert!(offset_of!(misalloc_config2_f64, magic) == 0 && offset_of!(CConfig<2, f64>, magic) == 0);
+    assert!(offset_of!(misalloc_config2_f64, kind) == 4 && offset_of!(CConfig<2, f64>, kind) == 4);
+    assert!(offset_of!(misalloc_config2_f64, strategy) == offset_of!(CConfig<2, f64>, strategy));
     assert!(offset_of!(misalloc_config2_f64, warmup) == offset_of!(CConfig<2, f64>, warmup));
     assert!(offset_of!(misalloc_config2_f64, floor) == offset_of!(CConfig<2, f64>, floor));
     assert!(offset_of!(misalloc_config2_f64, costs) == offset_of!(CConfig<2, f64>, costs));
@@ -71,9 +81,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -87,8 +98,9 @@ pub unsafe extern "C" fn misalloc_state2_f64_init(state: *mut misalloc_state2_f6
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -218,7 +230,8 @@ pub unsafe extern "C" fn misalloc_state2_f64_cost_budget(state: *const misalloc_
 /// The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -351,9 +364,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -367,8 +381,9 @@ pub unsafe extern "C" fn misalloc_cv_state2_f64_init(state: *mut misalloc_cv_sta
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -498,7 +513,8 @@ pub unsafe extern "C" fn misalloc_cv_state2_f64_cost_budget(state: *const misall
 /// The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -607,10 +623,17 @@ pub fn misalloc_cv_state2_f64_functions() -> crate::testing::Functions<misalloc_
 }
 
 /// The configuration of a state of 3 techniques in `double` (`misalloc::Config<3, f64>`):
-/// fill it with `misalloc_config3_f64_default`, then change what you need.
+/// fill it with `misalloc_config3_f64_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+/// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config3_f64_default` writes and `..._init` checks
+/// before it reads the rest: a configuration not filled in by `misalloc_config3_f64_default` is
+/// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct misalloc_config3_f64 {
+    /// Set by `misalloc_config3_f64_default`; do not change.
+    pub magic: u32,
+    /// Set by `misalloc_config3_f64_default` (`N`, float type, ABI version); do not change.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: misalloc_strategy,
     /// Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -624,6 +647,9 @@ pub struct misalloc_config3_f64 {
 const _: () = {
     assert!(size_of::<misalloc_config3_f64>() == size_of::<CConfig<3, f64>>());
     assert!(align_of::<misalloc_config3_f64>() == align_of::<CConfig<3, f64>>());
+    assert!(offset_of!(misalloc_config3_f64, magic) == 0 && offset_of!(CConfig<3, f64>, magic) == 0);
+    assert!(offset_of!(misalloc_config3_f64, kind) == 4 && offset_of!(CConfig<3, f64>, kind) == 4);
+    assert!(offset_of!(misalloc_config3_f64, strategy) == offset_of!(CConfig<3, f64>, strategy));
     assert!(offset_of!(misalloc_config3_f64, warmup) == offset_of!(CConfig<3, f64>, warmup));
     assert!(offset_of!(misalloc_config3_f64, floor) == offset_of!(CConfig<3, f64>, floor));
     assert!(offset_of!(misalloc_config3_f64, costs) == offset_of!(CConfig<3, f64>, costs));
@@ -667,9 +693,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -683,8 +710,9 @@ pub unsafe extern "C" fn misalloc_state3_f64_init(state: *mut misalloc_state3_f6
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -814,7 +842,8 @@ pub unsafe extern "C" fn misalloc_state3_f64_cost_budget(state: *const misalloc_
 /// The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -947,9 +976,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -963,8 +993,9 @@ pub unsafe extern "C" fn misalloc_cv_state3_f64_init(state: *mut misalloc_cv_sta
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -1094,7 +1125,8 @@ pub unsafe extern "C" fn misalloc_cv_state3_f64_cost_budget(state: *const misall
 /// The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -1203,10 +1235,17 @@ pub fn misalloc_cv_state3_f64_functions() -> crate::testing::Functions<misalloc_
 }
 
 /// The configuration of a state of 4 techniques in `double` (`misalloc::Config<4, f64>`):
-/// fill it with `misalloc_config4_f64_default`, then change what you need.
+/// fill it with `misalloc_config4_f64_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+/// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config4_f64_default` writes and `..._init` checks
+/// before it reads the rest: a configuration not filled in by `misalloc_config4_f64_default` is
+/// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct misalloc_config4_f64 {
+    /// Set by `misalloc_config4_f64_default`; do not change.
+    pub magic: u32,
+    /// Set by `misalloc_config4_f64_default` (`N`, float type, ABI version); do not change.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: misalloc_strategy,
     /// Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -1220,6 +1259,9 @@ pub struct misalloc_config4_f64 {
 const _: () = {
     assert!(size_of::<misalloc_config4_f64>() == size_of::<CConfig<4, f64>>());
     assert!(align_of::<misalloc_config4_f64>() == align_of::<CConfig<4, f64>>());
+    assert!(offset_of!(misalloc_config4_f64, magic) == 0 && offset_of!(CConfig<4, f64>, magic) == 0);
+    assert!(offset_of!(misalloc_config4_f64, kind) == 4 && offset_of!(CConfig<4, f64>, kind) == 4);
+    assert!(offset_of!(misalloc_config4_f64, strategy) == offset_of!(CConfig<4, f64>, strategy));
     assert!(offset_of!(misalloc_config4_f64, warmup) == offset_of!(CConfig<4, f64>, warmup));
     assert!(offset_of!(misalloc_config4_f64, floor) == offset_of!(CConfig<4, f64>, floor));
     assert!(offset_of!(misalloc_config4_f64, costs) == offset_of!(CConfig<4, f64>, costs));
@@ -1263,9 +1305,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -1279,8 +1322,9 @@ pub unsafe extern "C" fn misalloc_state4_f64_init(state: *mut misalloc_state4_f6
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -1410,7 +1454,8 @@ pub unsafe extern "C" fn misalloc_state4_f64_cost_budget(state: *const misalloc_
 /// The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -1543,9 +1588,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -1559,8 +1605,9 @@ pub unsafe extern "C" fn misalloc_cv_state4_f64_init(state: *mut misalloc_cv_sta
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -1690,7 +1737,8 @@ pub unsafe extern "C" fn misalloc_cv_state4_f64_cost_budget(state: *const misall
 /// The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -1799,10 +1847,17 @@ pub fn misalloc_cv_state4_f64_functions() -> crate::testing::Functions<misalloc_
 }
 
 /// The configuration of a state of 8 techniques in `double` (`misalloc::Config<8, f64>`):
-/// fill it with `misalloc_config8_f64_default`, then change what you need.
+/// fill it with `misalloc_config8_f64_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+/// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config8_f64_default` writes and `..._init` checks
+/// before it reads the rest: a configuration not filled in by `misalloc_config8_f64_default` is
+/// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct misalloc_config8_f64 {
+    /// Set by `misalloc_config8_f64_default`; do not change.
+    pub magic: u32,
+    /// Set by `misalloc_config8_f64_default` (`N`, float type, ABI version); do not change.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: misalloc_strategy,
     /// Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -1816,6 +1871,9 @@ pub struct misalloc_config8_f64 {
 const _: () = {
     assert!(size_of::<misalloc_config8_f64>() == size_of::<CConfig<8, f64>>());
     assert!(align_of::<misalloc_config8_f64>() == align_of::<CConfig<8, f64>>());
+    assert!(offset_of!(misalloc_config8_f64, magic) == 0 && offset_of!(CConfig<8, f64>, magic) == 0);
+    assert!(offset_of!(misalloc_config8_f64, kind) == 4 && offset_of!(CConfig<8, f64>, kind) == 4);
+    assert!(offset_of!(misalloc_config8_f64, strategy) == offset_of!(CConfig<8, f64>, strategy));
     assert!(offset_of!(misalloc_config8_f64, warmup) == offset_of!(CConfig<8, f64>, warmup));
     assert!(offset_of!(misalloc_config8_f64, floor) == offset_of!(CConfig<8, f64>, floor));
     assert!(offset_of!(misalloc_config8_f64, costs) == offset_of!(CConfig<8, f64>, costs));
@@ -1859,9 +1917,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -1875,8 +1934,9 @@ pub unsafe extern "C" fn misalloc_state8_f64_init(state: *mut misalloc_state8_f6
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -2006,7 +2066,8 @@ pub unsafe extern "C" fn misalloc_state8_f64_cost_budget(state: *const misalloc_
 /// The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -2139,9 +2200,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -2155,8 +2217,9 @@ pub unsafe extern "C" fn misalloc_cv_state8_f64_init(state: *mut misalloc_cv_sta
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -2286,7 +2349,8 @@ pub unsafe extern "C" fn misalloc_cv_state8_f64_cost_budget(state: *const misall
 /// The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -2395,10 +2459,17 @@ pub fn misalloc_cv_state8_f64_functions() -> crate::testing::Functions<misalloc_
 }
 
 /// The configuration of a state of 2 techniques in `float` (`misalloc::Config<2, f32>`):
-/// fill it with `misalloc_config2_f32_default`, then change what you need.
+/// fill it with `misalloc_config2_f32_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+/// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config2_f32_default` writes and `..._init` checks
+/// before it reads the rest: a configuration not filled in by `misalloc_config2_f32_default` is
+/// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct misalloc_config2_f32 {
+    /// Set by `misalloc_config2_f32_default`; do not change.
+    pub magic: u32,
+    /// Set by `misalloc_config2_f32_default` (`N`, float type, ABI version); do not change.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: misalloc_strategy,
     /// Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -2412,6 +2483,9 @@ pub struct misalloc_config2_f32 {
 const _: () = {
     assert!(size_of::<misalloc_config2_f32>() == size_of::<CConfig<2, f32>>());
     assert!(align_of::<misalloc_config2_f32>() == align_of::<CConfig<2, f32>>());
+    assert!(offset_of!(misalloc_config2_f32, magic) == 0 && offset_of!(CConfig<2, f32>, magic) == 0);
+    assert!(offset_of!(misalloc_config2_f32, kind) == 4 && offset_of!(CConfig<2, f32>, kind) == 4);
+    assert!(offset_of!(misalloc_config2_f32, strategy) == offset_of!(CConfig<2, f32>, strategy));
     assert!(offset_of!(misalloc_config2_f32, warmup) == offset_of!(CConfig<2, f32>, warmup));
     assert!(offset_of!(misalloc_config2_f32, floor) == offset_of!(CConfig<2, f32>, floor));
     assert!(offset_of!(misalloc_config2_f32, costs) == offset_of!(CConfig<2, f32>, costs));
@@ -2455,9 +2529,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -2471,8 +2546,9 @@ pub unsafe extern "C" fn misalloc_state2_f32_init(state: *mut misalloc_state2_f3
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -2602,7 +2678,8 @@ pub unsafe extern "C" fn misalloc_state2_f32_cost_budget(state: *const misalloc_
 /// The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -2735,9 +2812,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -2751,8 +2829,9 @@ pub unsafe extern "C" fn misalloc_cv_state2_f32_init(state: *mut misalloc_cv_sta
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -2882,7 +2961,8 @@ pub unsafe extern "C" fn misalloc_cv_state2_f32_cost_budget(state: *const misall
 /// The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -2991,10 +3071,17 @@ pub fn misalloc_cv_state2_f32_functions() -> crate::testing::Functions<misalloc_
 }
 
 /// The configuration of a state of 3 techniques in `float` (`misalloc::Config<3, f32>`):
-/// fill it with `misalloc_config3_f32_default`, then change what you need.
+/// fill it with `misalloc_config3_f32_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+/// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config3_f32_default` writes and `..._init` checks
+/// before it reads the rest: a configuration not filled in by `misalloc_config3_f32_default` is
+/// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct misalloc_config3_f32 {
+    /// Set by `misalloc_config3_f32_default`; do not change.
+    pub magic: u32,
+    /// Set by `misalloc_config3_f32_default` (`N`, float type, ABI version); do not change.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: misalloc_strategy,
     /// Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -3008,6 +3095,9 @@ pub struct misalloc_config3_f32 {
 const _: () = {
     assert!(size_of::<misalloc_config3_f32>() == size_of::<CConfig<3, f32>>());
     assert!(align_of::<misalloc_config3_f32>() == align_of::<CConfig<3, f32>>());
+    assert!(offset_of!(misalloc_config3_f32, magic) == 0 && offset_of!(CConfig<3, f32>, magic) == 0);
+    assert!(offset_of!(misalloc_config3_f32, kind) == 4 && offset_of!(CConfig<3, f32>, kind) == 4);
+    assert!(offset_of!(misalloc_config3_f32, strategy) == offset_of!(CConfig<3, f32>, strategy));
     assert!(offset_of!(misalloc_config3_f32, warmup) == offset_of!(CConfig<3, f32>, warmup));
     assert!(offset_of!(misalloc_config3_f32, floor) == offset_of!(CConfig<3, f32>, floor));
     assert!(offset_of!(misalloc_config3_f32, costs) == offset_of!(CConfig<3, f32>, costs));
@@ -3051,9 +3141,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -3067,8 +3158,9 @@ pub unsafe extern "C" fn misalloc_state3_f32_init(state: *mut misalloc_state3_f3
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -3198,7 +3290,8 @@ pub unsafe extern "C" fn misalloc_state3_f32_cost_budget(state: *const misalloc_
 /// The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -3331,9 +3424,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -3347,8 +3441,9 @@ pub unsafe extern "C" fn misalloc_cv_state3_f32_init(state: *mut misalloc_cv_sta
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -3478,7 +3573,8 @@ pub unsafe extern "C" fn misalloc_cv_state3_f32_cost_budget(state: *const misall
 /// The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -3587,10 +3683,17 @@ pub fn misalloc_cv_state3_f32_functions() -> crate::testing::Functions<misalloc_
 }
 
 /// The configuration of a state of 4 techniques in `float` (`misalloc::Config<4, f32>`):
-/// fill it with `misalloc_config4_f32_default`, then change what you need.
+/// fill it with `misalloc_config4_f32_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+/// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config4_f32_default` writes and `..._init` checks
+/// before it reads the rest: a configuration not filled in by `misalloc_config4_f32_default` is
+/// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct misalloc_config4_f32 {
+    /// Set by `misalloc_config4_f32_default`; do not change.
+    pub magic: u32,
+    /// Set by `misalloc_config4_f32_default` (`N`, float type, ABI version); do not change.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: misalloc_strategy,
     /// Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -3604,6 +3707,9 @@ pub struct misalloc_config4_f32 {
 const _: () = {
     assert!(size_of::<misalloc_config4_f32>() == size_of::<CConfig<4, f32>>());
     assert!(align_of::<misalloc_config4_f32>() == align_of::<CConfig<4, f32>>());
+    assert!(offset_of!(misalloc_config4_f32, magic) == 0 && offset_of!(CConfig<4, f32>, magic) == 0);
+    assert!(offset_of!(misalloc_config4_f32, kind) == 4 && offset_of!(CConfig<4, f32>, kind) == 4);
+    assert!(offset_of!(misalloc_config4_f32, strategy) == offset_of!(CConfig<4, f32>, strategy));
     assert!(offset_of!(misalloc_config4_f32, warmup) == offset_of!(CConfig<4, f32>, warmup));
     assert!(offset_of!(misalloc_config4_f32, floor) == offset_of!(CConfig<4, f32>, floor));
     assert!(offset_of!(misalloc_config4_f32, costs) == offset_of!(CConfig<4, f32>, costs));
@@ -3647,9 +3753,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -3663,8 +3770,9 @@ pub unsafe extern "C" fn misalloc_state4_f32_init(state: *mut misalloc_state4_f3
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -3794,7 +3902,8 @@ pub unsafe extern "C" fn misalloc_state4_f32_cost_budget(state: *const misalloc_
 /// The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -3927,9 +4036,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -3943,8 +4053,9 @@ pub unsafe extern "C" fn misalloc_cv_state4_f32_init(state: *mut misalloc_cv_sta
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -4074,7 +4185,8 @@ pub unsafe extern "C" fn misalloc_cv_state4_f32_cost_budget(state: *const misall
 /// The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -4183,10 +4295,17 @@ pub fn misalloc_cv_state4_f32_functions() -> crate::testing::Functions<misalloc_
 }
 
 /// The configuration of a state of 8 techniques in `float` (`misalloc::Config<8, f32>`):
-/// fill it with `misalloc_config8_f32_default`, then change what you need.
+/// fill it with `misalloc_config8_f32_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+/// It starts with an 8-byte tag (`magic`, `kind`) that `misalloc_config8_f32_default` writes and `..._init` checks
+/// before it reads the rest: a configuration not filled in by `misalloc_config8_f32_default` is
+/// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct misalloc_config8_f32 {
+    /// Set by `misalloc_config8_f32_default`; do not change.
+    pub magic: u32,
+    /// Set by `misalloc_config8_f32_default` (`N`, float type, ABI version); do not change.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: misalloc_strategy,
     /// Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -4200,6 +4319,9 @@ pub struct misalloc_config8_f32 {
 const _: () = {
     assert!(size_of::<misalloc_config8_f32>() == size_of::<CConfig<8, f32>>());
     assert!(align_of::<misalloc_config8_f32>() == align_of::<CConfig<8, f32>>());
+    assert!(offset_of!(misalloc_config8_f32, magic) == 0 && offset_of!(CConfig<8, f32>, magic) == 0);
+    assert!(offset_of!(misalloc_config8_f32, kind) == 4 && offset_of!(CConfig<8, f32>, kind) == 4);
+    assert!(offset_of!(misalloc_config8_f32, strategy) == offset_of!(CConfig<8, f32>, strategy));
     assert!(offset_of!(misalloc_config8_f32, warmup) == offset_of!(CConfig<8, f32>, warmup));
     assert!(offset_of!(misalloc_config8_f32, floor) == offset_of!(CConfig<8, f32>, floor));
     assert!(offset_of!(misalloc_config8_f32, costs) == offset_of!(CConfig<8, f32>, costs));
@@ -4243,9 +4365,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -4259,8 +4382,9 @@ pub unsafe extern "C" fn misalloc_state8_f32_init(state: *mut misalloc_state8_f3
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -4390,7 +4514,8 @@ pub unsafe extern "C" fn misalloc_state8_f32_cost_budget(state: *const misalloc_
 /// The running one-sample estimate (`SampleAllocator::estimate`): the mean of the contributions and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///
@@ -4523,9 +4648,10 @@ const _: () = {
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -4539,8 +4665,9 @@ pub unsafe extern "C" fn misalloc_cv_state8_f32_init(state: *mut misalloc_cv_sta
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -4670,7 +4797,8 @@ pub unsafe extern "C" fn misalloc_cv_state8_f32_cost_budget(state: *const misall
 /// The control-variate estimate (`SampleAllocator::estimate` with `ControlVariates`): the regression-corrected mean and its standard error, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///

@@ -38,20 +38,47 @@
 //! another `N`, float type or estimator), and the state is live (else
 //! `MISALLOC_ERROR_RELEASED_STATE`, after `..._release`).
 //!
+//! Then, on every call but `..._release`, before the state is used or
+//! changed, the fields that a corrupt body would spoil first and that are
+//! cheap to check (time linear in `N`; the `N²` co-moments of control
+//! variates): the configuration is valid (costs finite and positive, floor
+//! in `[0, 1/N]`, warm-up at least 2); `α` is finite, at least the floor, and
+//! on the simplex within `4Nε` (`|Σ α − 1| ≤ 4Nε`, `ε` the float type's
+//! machine epsilon, the sum in index order: the bound a decoded checkpoint is
+//! held to, and every `α` a run reaches is within it); every mean is finite
+//! and at most `MAX_ABS` in magnitude and every sum of squared deviations in
+//! `[0, MAX/2]` (all `+0` in an empty stream); and the estimator holds no
+//! more samples than the techniques do. A state that fails is
+//! `MISALLOC_ERROR_CORRUPT_STATE`, nothing is written and nothing changes.
+//! `..._estimate` and `..._take_estimate` also refuse, with the same code, an
+//! estimate whose value is not finite or whose standard error is NaN. The
+//! cost per call is measured in BENCHMARKS.md ("C API state check").
+//!
+//! A configuration (`misalloc_configN_F`) starts with an 8-byte tag, a
+//! magic number and its kind (`N`, float type, ABI version), that
+//! `..._default` writes. `..._init` checks it before it reads any other byte
+//! of the configuration: `MISALLOC_ERROR_NOT_A_CONFIG` for one that
+//! `..._default` did not fill in, `MISALLOC_ERROR_WRONG_CONFIG_TYPE` for one
+//! of another `N` or float type (so a smaller configuration is never read
+//! past its end).
+//!
 //! What it cannot catch, and what stays undefined behaviour:
 //! * a pointer to memory that is not the caller's, or a block smaller than
 //!   its type's size (a pointer into the middle of some buffer, say);
 //! * a block whose tag is intact but whose other bytes were overwritten by the
-//!   caller after `..._init` (the state is then reinterpreted as it is; its
-//!   enum and flag fields may hold invalid values). The Rust state's layout is
-//!   not stable, so the library cannot validate it field by field; a block
+//!   caller after `..._init`, beyond what the check above sees: values that
+//!   pass it but no run reaches (a mean that does not match its count, say:
+//!   then results are wrong but finite, and `α` stays on the simplex), and
+//!   enum and flag fields holding invalid values (the Rust state's layout is
+//!   not stable, so those bytes cannot be located and checked). A block
 //!   that was only ever written by this library and copied whole (`memcpy`,
 //!   struct assignment: a copy is an independent state) is always valid;
 //! * uninitialised memory that happens to hold a valid tag (16 bytes of it:
 //!   about one chance in 2^96 for random bytes; freed memory that held a
 //!   state and was not `..._release`d still holds one);
-//! * arrays (`pdfs`, `alpha`, `counts`, ...) shorter than `N` elements, and
-//!   output pointers into memory that is not writable;
+//! * a configuration shorter than 8 bytes, arrays (`pdfs`, `alpha`,
+//!   `counts`, ...) shorter than `N` elements, and output pointers into
+//!   memory that is not writable;
 //! * two threads using one state at once (a state is not synchronised; use
 //!   `..._fork` and `..._merge` for parallel workers).
 //!
@@ -92,10 +119,11 @@ pub use generated::*;
 /// `MISALLOC_ERROR_MISALIGNED_STATE`.
 pub const MISALLOC_STATE_ALIGN: usize = 8;
 
-/// The version of the block layout and of the tag; part of every block's
-/// kind, so that a block written by a library of another layout version is
-/// `MISALLOC_ERROR_WRONG_STATE_TYPE`, never reinterpreted.
-pub const MISALLOC_ABI_VERSION: u32 = 1;
+/// The version of the block and configuration layouts and of their tags;
+/// part of every block's and configuration's kind, so that one written by a
+/// library of another layout version is `MISALLOC_ERROR_WRONG_STATE_TYPE`
+/// (`MISALLOC_ERROR_WRONG_CONFIG_TYPE`), never reinterpreted.
+pub const MISALLOC_ABI_VERSION: u32 = 2;
 
 /// The result of every function: `MISALLOC_OK` (0), a `MISALLOC_ERROR_*` code
 /// of `misalloc::Error` (1 to 21, one per variant), or a code of the C
@@ -168,6 +196,21 @@ pub const MISALLOC_ERROR_INVALID_STRATEGY: misalloc_status = 105;
 /// `..._estimate` or `..._take_estimate` before there is an estimate (Rust's
 /// `None`): no sample yet, or (control variates) too few for a fit.
 pub const MISALLOC_ERROR_NO_ESTIMATE: misalloc_status = 106;
+/// A configuration passed to `..._init` that `..._default` did not fill in:
+/// uninitialised, zeroed or built field by field (its `magic` word is wrong).
+pub const MISALLOC_ERROR_NOT_A_CONFIG: misalloc_status = 107;
+/// A configuration of another type passed to `..._init`: another `N` or float
+/// type (a `misalloc_config3_f64` passed to `misalloc_state2_f64_init`
+/// through a cast, say), or another ABI version. Checked on the first 8
+/// bytes, before the rest is read, so a smaller configuration is not read past.
+pub const MISALLOC_ERROR_WRONG_CONFIG_TYPE: misalloc_status = 108;
+/// A block whose tag is intact but whose state fails the check every call
+/// makes before it uses a state: `α` not finite, below the floor or off the
+/// simplex (`|Σ α − 1| > 4Nε`), a mean or sum of squares no state holds
+/// (non-finite, out of its bounds), more estimator samples than technique
+/// samples, or an invalid configuration (costs, floor, warm-up). Its bytes
+/// were overwritten behind the tag; nothing is written, nothing changes.
+pub const MISALLOC_ERROR_CORRUPT_STATE: misalloc_status = 109;
 
 /// The code of a `misalloc::Error`: one code per variant, in declaration order.
 #[must_use]
@@ -241,6 +284,9 @@ pub fn status_name(status: misalloc_status) -> &'static core::ffi::CStr {
         MISALLOC_ERROR_RELEASED_STATE => c"MISALLOC_ERROR_RELEASED_STATE",
         MISALLOC_ERROR_INVALID_STRATEGY => c"MISALLOC_ERROR_INVALID_STRATEGY",
         MISALLOC_ERROR_NO_ESTIMATE => c"MISALLOC_ERROR_NO_ESTIMATE",
+        MISALLOC_ERROR_NOT_A_CONFIG => c"MISALLOC_ERROR_NOT_A_CONFIG",
+        MISALLOC_ERROR_WRONG_CONFIG_TYPE => c"MISALLOC_ERROR_WRONG_CONFIG_TYPE",
+        MISALLOC_ERROR_CORRUPT_STATE => c"MISALLOC_ERROR_CORRUPT_STATE",
         _ => c"MISALLOC_UNKNOWN_STATUS",
     }
 }

@@ -9,9 +9,9 @@ use misalloc::{Config, SampleAllocator, Strategy, Update, Warmup};
 
 use crate::block::{self, FfiEstimator, FfiFloat};
 use crate::{
-    misalloc_status, status_of, MISALLOC_ERROR_INVALID_STRATEGY, MISALLOC_ERROR_NO_ESTIMATE,
-    MISALLOC_ERROR_NULL_POINTER, MISALLOC_OK, MISALLOC_UPDATE_FROZEN, MISALLOC_UPDATE_NO_INFORMATION,
-    MISALLOC_UPDATE_UPDATED, MISALLOC_UPDATE_WARMING_UP,
+    misalloc_status, status_of, MISALLOC_ERROR_CORRUPT_STATE, MISALLOC_ERROR_INVALID_STRATEGY,
+    MISALLOC_ERROR_NO_ESTIMATE, MISALLOC_ERROR_NULL_POINTER, MISALLOC_OK, MISALLOC_UPDATE_FROZEN,
+    MISALLOC_UPDATE_NO_INFORMATION, MISALLOC_UPDATE_UPDATED, MISALLOC_UPDATE_WARMING_UP,
 };
 
 /// `(bits >> 40) / 2^24`: the `f32` uniform of `select_rng`.
@@ -47,6 +47,10 @@ impl rand_core::TryRng for Once {
 /// this layout (asserted there).
 #[repr(C)]
 pub struct CConfig<const N: usize, F> {
+    /// `CONFIG_MAGIC`, written by `..._default`.
+    pub magic: u32,
+    /// `N`, the float type and the ABI version, written by `..._default`.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: u32,
     /// Warm-up samples per technique, 2 to 65 535.
@@ -133,7 +137,10 @@ pub unsafe fn config_default<const N: usize, F: FfiFloat>(
             .and_then(|i| Strategy::ALL.get(i).copied())
             .ok_or(MISALLOC_ERROR_INVALID_STRATEGY)?;
         let c = Config::<N, F>::new(s);
+        let [magic, kind] = block::config_tag::<N, F>();
         let value = CConfig {
+            magic,
+            kind,
             strategy,
             warmup: u32::from(c.warmup().samples()),
             floor: c.floor(),
@@ -160,8 +167,12 @@ pub unsafe fn init<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
         if config.is_null() {
             return Err(MISALLOC_ERROR_NULL_POINTER);
         }
-        // SAFETY: not null, readable by the contract; all fields are plain
-        // numbers (any bits valid); read unaligned.
+        // SAFETY: not null; every configuration type starts with its 8-byte
+        // tag, readable by the contract. Checked before the rest is read, so
+        // a smaller configuration of another type is not read past.
+        unsafe { block::config_tag_check::<N, F>(config.cast())? };
+        // SAFETY: not null, readable by the contract, of this type (its tag);
+        // all fields are plain numbers (any bits valid); read unaligned.
         let c = unsafe { ptr::read_unaligned(config) };
         let state = S::<N, F, E>::with_estimator(rust_config(&c)?).map_err(status_of)?;
         // SAFETY: checked writable (not null, aligned); no reference to it lives.
@@ -308,7 +319,10 @@ pub unsafe fn cost_budget<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
 }
 
 /// `estimate`, or `take_estimate` when `take` (which, unlike Rust's, leaves
-/// the state unchanged when there is no estimate).
+/// the state unchanged when there is no estimate). An estimate whose value
+/// is not finite or whose standard error is NaN (a control-variate fit of
+/// co-moments that passed the state check but no run holds) is
+/// `MISALLOC_ERROR_CORRUPT_STATE`, checked before `take` empties anything.
 ///
 /// # Safety
 ///
@@ -323,17 +337,27 @@ pub unsafe fn estimate<const N: usize, F: FfiFloat, E: FfiEstimator<N, F>>(
         let value = if take {
             // SAFETY: forwarded contract.
             let state = unsafe { block::state_mut::<N, F, E>(block)? };
-            state.estimate().ok_or(MISALLOC_ERROR_NO_ESTIMATE)?;
+            finite(state.estimate().ok_or(MISALLOC_ERROR_NO_ESTIMATE)?)?;
             state.take_estimate().ok_or(MISALLOC_ERROR_NO_ESTIMATE)?
         } else {
             // SAFETY: forwarded contract.
             let state = unsafe { block::state_ref::<N, F, E>(block)? };
-            state.estimate().ok_or(MISALLOC_ERROR_NO_ESTIMATE)?
+            finite(state.estimate().ok_or(MISALLOC_ERROR_NO_ESTIMATE)?)?
         };
         // SAFETY: checked not null; writable by the contract.
         unsafe { put(estimate, F::c_estimate(value)) };
         Ok(())
     })())
+}
+
+/// The estimate, if its value is finite and its standard error not NaN.
+fn finite<F: FfiFloat>(e: misalloc::Estimate<F>) -> Result<misalloc::Estimate<F>, misalloc_status> {
+    let se = e.standard_error.wide();
+    if e.value.wide().is_finite() && !se.is_nan() {
+        Ok(e)
+    } else {
+        Err(MISALLOC_ERROR_CORRUPT_STATE)
+    }
 }
 
 /// `merge(other)`; `other` may be `block` itself (it is copied first).

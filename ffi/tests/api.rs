@@ -68,11 +68,14 @@ fn error_codes_are_one_to_one_in_declaration_order() {
         (MISALLOC_ERROR_RELEASED_STATE, "MISALLOC_ERROR_RELEASED_STATE"),
         (MISALLOC_ERROR_INVALID_STRATEGY, "MISALLOC_ERROR_INVALID_STRATEGY"),
         (MISALLOC_ERROR_NO_ESTIMATE, "MISALLOC_ERROR_NO_ESTIMATE"),
+        (MISALLOC_ERROR_NOT_A_CONFIG, "MISALLOC_ERROR_NOT_A_CONFIG"),
+        (MISALLOC_ERROR_WRONG_CONFIG_TYPE, "MISALLOC_ERROR_WRONG_CONFIG_TYPE"),
+        (MISALLOC_ERROR_CORRUPT_STATE, "MISALLOC_ERROR_CORRUPT_STATE"),
     ];
     for (code, name) in codes {
         assert_eq!(status_name(code).to_str().unwrap(), name);
     }
-    for code in [-1, 22, 98, 107, i32::MIN, i32::MAX] {
+    for code in [-1, 22, 98, 110, i32::MIN, i32::MAX] {
         assert_eq!(status_name(code).to_str().unwrap(), "MISALLOC_UNKNOWN_STATUS");
     }
     // The C function hands out the same static strings.
@@ -188,10 +191,12 @@ fn rust_parts<F: TestFloat>(e: misalloc::Estimate<F>) -> (u64, u64, u64) {
     (e.value.bits(), e.standard_error.bits(), e.samples)
 }
 
-/// A C configuration's fields, generic: (strategy, warmup, floor, costs).
+/// A C configuration's fields, generic: (tag, strategy, warmup, floor, costs).
 #[repr(C)]
 #[derive(Clone, Copy)]
 struct CConfig<const N: usize, F> {
+    magic: u32,
+    kind: u32,
     strategy: u32,
     warmup: u32,
     floor: F,
@@ -572,6 +577,15 @@ fn bad_input<const N: usize, F: TestFloat, B, Est: CEstimate>(f: Functions<B, CC
         bad = config;
         bad.strategy = u32::MAX;
         assert_eq!((f.init)(live, &bad), MISALLOC_ERROR_INVALID_STRATEGY);
+        // A configuration that `_default` did not fill in, or whose kind was changed.
+        bad = config;
+        bad.magic = 0;
+        assert_eq!((f.init)(live, &bad), MISALLOC_ERROR_NOT_A_CONFIG);
+        bad = config;
+        bad.kind ^= 1 << 24;
+        assert_eq!((f.init)(live, &bad), MISALLOC_ERROR_WRONG_CONFIG_TYPE);
+        let zeroed = MaybeUninit::<CConfig<N, F>>::zeroed();
+        assert_eq!((f.init)(live, zeroed.as_ptr()), MISALLOC_ERROR_NOT_A_CONFIG);
         // A misaligned config and pdfs are fine (read unaligned).
         let mut unaligned = vec![0u8; std::mem::size_of::<CConfig<N, F>>() + 1];
         std::ptr::write_unaligned(unaligned.as_mut_ptr().add(1).cast::<CConfig<N, F>>(), config);

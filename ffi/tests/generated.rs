@@ -71,10 +71,17 @@ fn render() -> String {
                 s,
                 r#"
 /// The configuration of a state of {n} techniques in `{c_float}` (`misalloc::Config<{n}, {float}>`):
-/// fill it with `{config}_default`, then change what you need.
+/// fill it with `{config}_default`, then change what you need (`strategy`, `warmup`, `floor`, `costs`).
+/// It starts with an 8-byte tag (`magic`, `kind`) that `{config}_default` writes and `..._init` checks
+/// before it reads the rest: a configuration not filled in by `{config}_default` is
+/// `MISALLOC_ERROR_NOT_A_CONFIG`, one of another `N` or float type `MISALLOC_ERROR_WRONG_CONFIG_TYPE`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct {config} {{
+    /// Set by `{config}_default`; do not change.
+    pub magic: u32,
+    /// Set by `{config}_default` (`N`, float type, ABI version); do not change.
+    pub kind: u32,
     /// A `MISALLOC_STRATEGY_*` code.
     pub strategy: misalloc_strategy,
     /// Samples every technique needs before an update moves `α`: 2 to 65 535 (default 8).
@@ -88,6 +95,9 @@ pub struct {config} {{
 const _: () = {{
     assert!(size_of::<{config}>() == size_of::<CConfig<{n}, {float}>>());
     assert!(align_of::<{config}>() == align_of::<CConfig<{n}, {float}>>());
+    assert!(offset_of!({config}, magic) == 0 && offset_of!(CConfig<{n}, {float}>, magic) == 0);
+    assert!(offset_of!({config}, kind) == 4 && offset_of!(CConfig<{n}, {float}>, kind) == 4);
+    assert!(offset_of!({config}, strategy) == offset_of!(CConfig<{n}, {float}>, strategy));
     assert!(offset_of!({config}, warmup) == offset_of!(CConfig<{n}, {float}>, warmup));
     assert!(offset_of!({config}, floor) == offset_of!(CConfig<{n}, {float}>, floor));
     assert!(offset_of!({config}, costs) == offset_of!(CConfig<{n}, {float}>, costs));
@@ -161,9 +171,10 @@ const _: () = {{
 /// Initialises `state` as `SampleAllocator::with_estimator(config)`: equal `α`, no samples.
 /// `state`'s previous contents are not read (it may be uninitialised, or a live state, which is replaced).
 ///
-/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_INVALID_STRATEGY`,
-/// `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`, `MISALLOC_ERROR_INVALID_FLOOR`;
-/// on error `state` is not written.
+/// Errors: `MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`, `MISALLOC_ERROR_NOT_A_CONFIG`,
+/// `MISALLOC_ERROR_WRONG_CONFIG_TYPE` (checked on `config`'s first 8 bytes before the rest is read),
+/// `MISALLOC_ERROR_INVALID_STRATEGY`, `MISALLOC_ERROR_INVALID_WARMUP`, `MISALLOC_ERROR_INVALID_COST`,
+/// `MISALLOC_ERROR_INVALID_FLOOR`; on error `state` is not written.
 ///
 /// # Safety
 ///
@@ -177,8 +188,9 @@ pub unsafe extern "C" fn {ty}_init(state: *mut {ty}, config: *const {config}) ->
 /// Marks `state` released: every later call on it returns `MISALLOC_ERROR_RELEASED_STATE`
 /// until it is initialised again. Nothing to free: the library never allocates.
 ///
-/// Errors: those of a state check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
-/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`).
+/// Errors: those of the tag check (`MISALLOC_ERROR_NULL_POINTER`, `MISALLOC_ERROR_MISALIGNED_STATE`,
+/// `MISALLOC_ERROR_NOT_A_STATE`, `MISALLOC_ERROR_WRONG_STATE_TYPE`, `MISALLOC_ERROR_RELEASED_STATE`); the
+/// state behind the tag is not checked (a corrupt state can be released).
 ///
 /// # Safety
 ///
@@ -308,7 +320,8 @@ pub unsafe extern "C" fn {ty}_cost_budget(state: *const {ty}, budget: {float}, c
 /// {estimate_doc}, written to `estimate`.
 ///
 /// Errors: a state check's, `MISALLOC_ERROR_NULL_POINTER` (`estimate`), `MISALLOC_ERROR_NO_ESTIMATE`
-/// (Rust's `None`); on error nothing is written.
+/// (Rust's `None`), `MISALLOC_ERROR_CORRUPT_STATE` (a value not finite or a NaN standard error, which
+/// only a corrupt state gives); on error nothing is written.
 ///
 /// # Safety
 ///

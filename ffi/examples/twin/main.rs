@@ -251,6 +251,8 @@ fn scenario_errors() {
         warmup: 8,
         floor: 0.0,
         costs: [1.0, 1.0],
+        // SAFETY: written by `misalloc_config2_f64_default` above.
+        ..unsafe { c_config.assume_init() }
     };
     // SAFETY: valid pointers.
     let strategy = unsafe { ffi::misalloc_state2_f64_init(block.as_mut_ptr(), &bad) };
