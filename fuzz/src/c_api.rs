@@ -10,15 +10,20 @@
 //! `select_u64`, both budgets, `estimate` and `take_estimate`, `fork`,
 //! `merge` (a fork into the main state, the main state into itself),
 //! `release`; and calls with null pointers, with the state block misaligned,
-//! with garbage blocks from the input, with a block of another type, and
-//! with a released block.
+//! with garbage blocks from the input, with a block of another type, with a
+//! released block, `init` with a broken configuration tag or a configuration
+//! of another type (`f32`, `f64`, another `N`), and every function on a copy
+//! of the state whose body bytes (behind the intact tag) the input overwrote.
 //!
 //! Asserted: no crash; every status code is the documented one; a live state
 //! gives the same codes and the same bits as a `SampleAllocator` fed the same
 //! calls (the Rust API is the oracle); a call that fails writes nothing and
 //! leaves every byte of the block as it was. A garbage block whose first 16
 //! bytes happen to form a valid tag is the case the C API documents it
-//! cannot catch: the harness breaks its magic number before the call.
+//! cannot catch: the harness breaks its magic number before the call. A
+//! corrupted body: every call that returns `OK` gives a valid result (`α`
+//! on the simplex, finite estimates), every refusal leaves the bytes as
+//! they were.
 
 use std::mem::{size_of, MaybeUninit};
 
@@ -81,6 +86,10 @@ pub trait CFloat: Float + core::fmt::Debug {
     fn small(k: u16) -> Self;
     /// The bits, widened.
     fn bits(self) -> u64;
+    /// The value as an `f64` (exact).
+    fn wide(self) -> f64;
+    /// Its machine epsilon.
+    const EPS: f64;
 }
 
 impl CFloat for f64 {
@@ -93,6 +102,10 @@ impl CFloat for f64 {
     fn bits(self) -> u64 {
         self.to_bits()
     }
+    fn wide(self) -> f64 {
+        self
+    }
+    const EPS: f64 = f64::EPSILON;
 }
 
 impl CFloat for f32 {
@@ -105,6 +118,10 @@ impl CFloat for f32 {
     fn bits(self) -> u64 {
         u64::from(self.to_bits())
     }
+    fn wide(self) -> f64 {
+        f64::from(self)
+    }
+    const EPS: f64 = f32::EPSILON as f64;
 }
 
 /// A float: raw bits one time in four, else a value in `[0, 16)`.
@@ -120,11 +137,16 @@ fn float<F: CFloat>(r: &mut Reader<'_>) -> F {
 pub trait CEstimate: Copy + Default {
     /// Value, standard error (bits) and samples.
     fn parts(&self) -> (u64, u64, u64);
+    /// Value and standard error.
+    fn values(&self) -> (f64, f64);
 }
 
 impl CEstimate for misalloc_estimate_f64 {
     fn parts(&self) -> (u64, u64, u64) {
         (self.value.to_bits(), self.standard_error.to_bits(), self.samples)
+    }
+    fn values(&self) -> (f64, f64) {
+        (self.value, self.standard_error)
     }
 }
 
@@ -136,12 +158,17 @@ impl CEstimate for misalloc_estimate_f32 {
             self.samples,
         )
     }
+    fn values(&self) -> (f64, f64) {
+        (f64::from(self.value), f64::from(self.standard_error))
+    }
 }
 
 /// The layout of every generated `misalloc_configN_F` (asserted there).
 #[repr(C)]
 #[derive(Clone, Copy)]
 pub struct CConfig<const N: usize, F> {
+    magic: u32,
+    kind: u32,
     strategy: u32,
     warmup: u32,
     floor: F,
@@ -234,6 +261,66 @@ fn all_refuse<const N: usize, F: CFloat, B, Est: CEstimate>(
     assert!(fork_bytes.iter().all(|&b| b == 0), "fork written on error");
 }
 
+/// Every function on a block whose body may be corrupt: a call that returns
+/// `OK` gives valid results (`α` finite, non-negative and on the simplex; a
+/// finite contribution and estimate), one that fails changes no byte.
+fn corrupt_calls<const N: usize, F: CFloat, B, Est: CEstimate>(
+    f: &Functions<B, CConfig<N, F>, F, Est>,
+    block: *mut B,
+    r: &mut Reader<'_>,
+) {
+    let size = f.size;
+    // SAFETY: `block` points to `size` bytes of the harness's scratch buffer.
+    let snapshot = || unsafe { std::slice::from_raw_parts(block.cast::<u8>(), size).to_vec() };
+    let alpha_ok = || {
+        let mut alpha = [F::ZERO; N];
+        // SAFETY: as above; `N` outputs.
+        if unsafe { (f.alpha)(block, alpha.as_mut_ptr()) } == MISALLOC_OK {
+            let sum: f64 = alpha.iter().map(|a| a.wide()).sum();
+            assert!(
+                alpha.iter().all(|a| a.wide().is_finite() && a.wide() >= 0.0)
+                    && (sum - 1.0).abs() <= 8.0 * N as f64 * F::EPS,
+                "OK with α = {alpha:?}"
+            );
+        }
+    };
+    for _ in 0..4 {
+        let before = snapshot();
+        alpha_ok();
+        let pdfs: [F; N] = core::array::from_fn(|_| F::ONE + F::small(u16::from(r.u8())));
+        let mut contribution = F::ZERO;
+        let mut e = Est::default();
+        let mut u = 0;
+        let op = r.u8() % 6;
+        // SAFETY: as above; our own outputs.
+        let status = unsafe {
+            match op {
+                0 => (f.record)(
+                    block,
+                    u32::from(r.u8()) % N as u32,
+                    F::ONE,
+                    pdfs.as_ptr(),
+                    &mut contribution,
+                ),
+                1 => (f.update)(block, &mut u),
+                2 => (f.estimate)(block, &mut e),
+                3 => (f.take_estimate)(block, &mut e),
+                4 => (f.merge)(block, block),
+                _ => (f.select)(block, F::small(u16::from(r.u8()) * 16), &mut u),
+            }
+        };
+        if status == MISALLOC_OK {
+            let (value, se) = e.values();
+            assert!(contribution.wide().is_finite(), "record OK with {contribution:?}");
+            assert!(value.is_finite() && !se.is_nan(), "estimate OK with ({value}, {se})");
+            assert!(op != 5 || (u as usize) < N, "select OK with {u}");
+        } else {
+            assert_eq!(before, snapshot(), "a refused call ({status}) changed the block");
+        }
+        alpha_ok();
+    }
+}
+
 /// One state type driven by the input, against its Rust twin.
 #[allow(clippy::too_many_lines)]
 fn drive<const N: usize, F: CFloat, E: Estimator<N, F>, B, Est: CEstimate>(
@@ -249,15 +336,26 @@ fn drive<const N: usize, F: CFloat, E: Estimator<N, F>, B, Est: CEstimate>(
     let wblock = worker.at::<B>(0);
     let mut rust: Option<SampleAllocator<N, F, E>> = None;
     let mut rust_worker: Option<SampleAllocator<N, F, E>> = None;
+    // This type's configuration tag, as `_default` writes it.
+    let tag = {
+        let mut c = MaybeUninit::<CConfig<N, F>>::uninit();
+        // SAFETY: our own memory.
+        assert_eq!(unsafe { (f.config_default)(0, c.as_mut_ptr()) }, MISALLOC_OK);
+        // SAFETY: written by `config_default`.
+        let c = unsafe { c.assume_init() };
+        [c.magic, c.kind]
+    };
     let mut ops = 0;
     while !r.is_empty() && ops < 512 {
         ops += 1;
         let before = main.bytes(size);
-        let op = r.u8() % 15;
+        let op = r.u8() % 17;
         let status = match op {
             0 => {
                 // init from an arbitrary configuration (the oracle: Rust's checks, in the C API's order)
                 let mut config = CConfig::<N, F> {
+                    magic: tag[0],
+                    kind: tag[1],
                     strategy: u32::from(r.u8() % 10),
                     warmup: u32::from(r.u8()),
                     floor: float(r),
@@ -271,7 +369,15 @@ fn drive<const N: usize, F: CFloat, E: Estimator<N, F>, B, Est: CEstimate>(
                 if r.u8().is_multiple_of(16) {
                     config.warmup = r.u32();
                 }
+                // Now and then a broken tag: checked before anything else.
+                match r.u8() % 32 {
+                    0 => config.magic ^= 1 << (r.u8() % 32),
+                    1 => config.kind ^= 1 << (r.u8() % 32),
+                    _ => {}
+                }
                 let want = match Strategy::ALL.get(config.strategy as usize) {
+                    _ if config.magic != tag[0] => Err(MISALLOC_ERROR_NOT_A_CONFIG),
+                    _ if config.kind != tag[1] => Err(MISALLOC_ERROR_WRONG_CONFIG_TYPE),
                     None => Err(MISALLOC_ERROR_INVALID_STRATEGY),
                     Some(&s) => match Warmup::try_from(u64::from(config.warmup)) {
                         Err(e) => Err(status_of(e)),
@@ -503,6 +609,62 @@ fn drive<const N: usize, F: CFloat, E: Estimator<N, F>, B, Est: CEstimate>(
                     unsafe { *p ^= 0xFF };
                 }
                 all_refuse(&f, p.cast(), MISALLOC_ERROR_NOT_A_STATE);
+                MISALLOC_NULL_CHECKED
+            }
+            15 => {
+                // a configuration of another type (through a cast), in a
+                // buffer big enough for any: refused on its tag
+                let mut buffer = [0u64; 16];
+                let which = r.u8() % 4;
+                let c = buffer.as_mut_ptr();
+                // SAFETY: our buffer, big enough for every configuration type.
+                let other_n = unsafe {
+                    match which {
+                        0 => (misalloc_config2_f64_default(0, c.cast()), 2, 64),
+                        1 => (misalloc_config3_f64_default(0, c.cast()), 3, 64),
+                        2 => (misalloc_config2_f32_default(0, c.cast()), 2, 32),
+                        _ => (misalloc_config8_f32_default(0, c.cast()), 8, 32),
+                    }
+                };
+                assert_eq!(other_n.0, MISALLOC_OK);
+                let same = other_n.1 == N && other_n.2 == 8 * size_of::<F>();
+                let p = scratch.at::<B>(0);
+                // SAFETY: our scratch buffer and configuration buffer.
+                let got = unsafe { (f.init)(p, c.cast()) };
+                assert_eq!(
+                    got,
+                    if same {
+                        MISALLOC_OK
+                    } else {
+                        MISALLOC_ERROR_WRONG_CONFIG_TYPE
+                    }
+                );
+                MISALLOC_NULL_CHECKED
+            }
+            16 => {
+                // the main block with its body corrupted behind the intact
+                // tag: only bytes of 8 and up (never an enum or flag byte of
+                // a valid state, all below 8: another value there is an
+                // invalid Rust value, which no check can see)
+                let bytes = main.bytes(size);
+                let p = scratch.at::<u8>(0);
+                // SAFETY: the scratch buffer holds size + 16 bytes.
+                unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), p, size) };
+                for _ in 0..1 + r.u8() % 8 {
+                    let at = 16 + usize::from(r.u16()) % (size - 16);
+                    let width = size_of::<F>();
+                    let at = at - at % width;
+                    let value = float::<F>(r).bits().to_le_bytes();
+                    for (k, &v) in value.iter().enumerate().take(width) {
+                        // SAFETY: within the scratch buffer (`at + width ≤ size`).
+                        unsafe {
+                            if *p.add(at + k) >= 8 {
+                                *p.add(at + k) = v;
+                            }
+                        }
+                    }
+                }
+                corrupt_calls(&f, p.cast(), r);
                 MISALLOC_NULL_CHECKED
             }
             _ => {
