@@ -33,10 +33,26 @@ pub const FIRST_EPOCH: u64 = 128;
 ///
 /// What is proven: with weights proportional to the true precisions this is
 /// the minimum-variance combination of the epochs, and no combination has
-/// less variance than the best mixture allows (`N·Var ≥ min_α V1`). What is
-/// heuristic: the measured variances stand in for the true ones, which
-/// leaves a bias of second order, measured in BENCHMARKS.md (Example 3 under
-/// [`crate::Strategy::Optimal`]: `N·MSE` 0.027 against `N·Var` 0.026).
+/// less variance than the best mixture allows (`N·Var ≥ min_α V1`); with
+/// weights fixed in advance it would be unbiased, as the plain mean is (each
+/// contribution is unbiased given the `α` it was drawn with). What is not:
+/// the measured variances stand in for the true ones, and an epoch's weight
+/// uses its own variance, which is correlated with its mean, so the estimate
+/// is **biased**. No bound on that bias is proven; it is measured. On the
+/// reference Example 3 (`f` in the span of the three pdfs, `p = (x, x² −
+/// x/π, sin x)` normalised on `[3/(2π), π]`) under
+/// [`crate::Strategy::Optimal`], `N = 10⁴` samples, an update every 128,
+/// floor 0.005, over 20 000 seeded runs: the mean error is `+0.073` of one
+/// run's standard deviation (`+10.3` standard errors of that mean; the
+/// plain mean on the same seeds: `−0.22`), so the squared bias is `0.5 %` of
+/// the mean squared error (`N·MSE` 0.029, against the plain mean's 0.246).
+/// On Examples 1 and 2 it is below what 20 000 runs resolve. For one
+/// estimate that is small beside its standard error (about 14 times the
+/// bias there), but it does not average out: a combination of `R` such
+/// estimates is off by about `0.073·√R` of its own standard error, 2 of
+/// them from about `R = 750`. To combine many estimates, combine plain ones.
+/// Reproduce: `cargo run --release -p misalloc-support --example
+/// precision_bias 20000 3000`. Efficiency: BENCHMARKS.md.
 ///
 /// ```
 /// use misalloc::{unit_interval, Config, PrecisionWeighted, SampleAllocator, Strategy};
