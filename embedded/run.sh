@@ -3,7 +3,8 @@
 # compares its output with the host's bit for bit, proves the API panic-free
 # and heap-free by linking, measures and checks the footprint budgets, and
 # counts instructions per operation, typical and worst case (checked against
-# the bounds of worst-bounds.txt). Exits non-zero on any failure.
+# the bounds of worst-bounds.txt), and decodes the defmt firmware's frames
+# (defmt-print) and checks their text. Exits non-zero on any failure.
 #
 #   bash embedded/run.sh            (from anywhere; installs what it needs)
 #
@@ -48,6 +49,13 @@ if ! command -v qemu-system-arm >/dev/null 2>&1; then
     fi
 fi
 qemu-system-arm --version | head -n 1
+# defmt-print decodes the defmt_log firmware's frames (step "defmt"); pinned,
+# installed with cargo only if this version is not there.
+DEFMT_PRINT_VERSION=1.2.0
+if ! defmt-print --version 2>/dev/null | grep -qx "defmt-print $DEFMT_PRINT_VERSION"; then
+    cargo install --locked defmt-print --version "$DEFMT_PRINT_VERSION"
+fi
+defmt-print --version | head -n 1
 rustup target add "$target" >/dev/null 2>&1 || rustup target add "$target"
 rustup component add llvm-tools >/dev/null 2>&1 || rustup component add llvm-tools
 host_triple="$(rustc -vV | sed -n 's/^host: //p')"
@@ -203,15 +211,25 @@ while IFS= read -r row; do
 done < <(bash "$here/worst-bounds.sh" formulas "$here/worst-bounds.txt")
 echo "EMBEDDED.md's bound table is worst-bounds.txt's"
 
-step "defmt: a firmware that logs an Error and a state with the library's defmt::Format (--features defmt)"
+step "defmt: a firmware that logs an Error and a state with the library's defmt::Format (--features defmt), decoded and checked"
 # Its own build, so that no other binary changes. DEFMT_LOG=info keeps the
-# info! lines (defmt's default level is error). The frames are binary;
-# defmt-print -e "$out/defmt_log" decodes them (not installed here).
+# info! lines (defmt's default level is error). Over semihosting the frames
+# go to QEMU's standard output (defmt-semihosting), captured in defmt.bin;
+# defmt-print decodes them with the ELF's format strings into defmt.txt, and
+# the host's run of the same scenario (the support crate's defmt_check)
+# checks the text: the three lines, their words, every number of the
+# refusal and of the α and estimate line bit for bit. defmt-print skips a
+# malformed frame and still exits 0, so the check is on the text.
 DEFMT_LOG=info cargo build -q --release -p firmware --features defmt --bin defmt_log
 qemu -kernel "$out/defmt_log" >"$report/defmt.bin" || fail "defmt_log firmware exited non-zero"
 defmt_bytes=$(wc -c <"$report/defmt.bin")
 [ "$defmt_bytes" -gt 0 ] || fail "defmt_log wrote no defmt frames"
-echo "defmt_log: exited cleanly, $defmt_bytes bytes of defmt frames"
+defmt-print -e "$out/defmt_log" --log-format '{L} {s}' <"$report/defmt.bin" >"$report/defmt.txt" \
+    || fail "defmt-print could not decode the frames (see $report/defmt.bin)"
+cat "$report/defmt.txt"
+(cd "$root" && cargo run -q -p misalloc-support --example defmt_check -- "$report/defmt.txt") \
+    || fail "the decoded defmt text is not the host's (see $report/defmt.txt)"
+echo "defmt_log: $defmt_bytes bytes of defmt frames, decoded to $(wc -l <"$report/defmt.txt") lines, the host's text"
 
 step "budgets"
 status=0

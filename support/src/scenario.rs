@@ -363,3 +363,27 @@ pub fn run<W: Write>(out: &mut W) -> fmt::Result {
     run_type::<W, f64>(out)?;
     run_type::<W, f32>(out)
 }
+
+/// The state the `defmt_log` firmware logs with `defmt` (and the host check
+/// `examples/defmt_check.rs` recomputes, bit for bit): 32 samples of
+/// `f = x²` at `x = (k + ½)/32` with `p = (1, 2x, 3x²)`, each recorded under
+/// the technique `select(x)` picks, in `f32` under `Rule::MEq`, then one
+/// update.
+///
+/// # Errors
+///
+/// None for these inputs; any `misalloc::Error` is passed on.
+pub fn defmt_log_state() -> Result<SampleAllocator<3, f32>, misalloc::Error> {
+    let mut mis = SampleAllocator::<3, f32>::new(Config::new(Rule::MEq))?;
+    for k in 0..32u8 {
+        let x = (f32::from(k) + 0.5) / 32.0;
+        let i = mis.select(x);
+        mis.record(i, x * x, &[1.0, 2.0 * x, 3.0 * x * x])?;
+    }
+    mis.update();
+    Ok(mis)
+}
+
+/// The sample the `defmt_log` firmware has refused, with its `Error`:
+/// `(technique, f, pdfs)`, a non-finite `f`.
+pub const DEFMT_LOG_REFUSED: (usize, f32, [f32; 3]) = (0, f32::NAN, [1.0, 1.0, 1.0]);

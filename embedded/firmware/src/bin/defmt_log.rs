@@ -2,18 +2,20 @@
 //! samples into an `f32` state, logs a refused sample's `Error` and the state
 //! with `defmt`, over semihosting (`defmt-semihosting`), then exits.
 //!
-//! `embedded/run.sh` builds it and runs it under QEMU, and checks that it
-//! exits cleanly having written defmt frames. The frames are binary (defmt's
-//! encoding, with the format strings in the ELF); `defmt-print -e
-//! target/thumbv7em-none-eabihf/release/defmt_log` decodes them to text, a
-//! host tool that run.sh does not install.
+//! `embedded/run.sh` builds it and runs it under QEMU, decodes the frames it
+//! wrote (defmt's binary encoding, the format strings in the ELF) with
+//! `defmt-print -e target/thumbv7em-none-eabihf/release/defmt_log`, and
+//! checks the text against the host's run of the same scenario
+//! (`misalloc_support::scenario::defmt_log_state`; the support crate's
+//! `defmt_check` example), every number bit for bit.
 #![no_std]
 #![no_main]
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
 use defmt_semihosting as _;
-use misalloc::{Config, Error, Rule, SampleAllocator};
+use misalloc::Error;
+use misalloc_support::scenario::{defmt_log_state, DEFMT_LOG_REFUSED};
 
 #[entry]
 fn main() -> ! {
@@ -29,15 +31,11 @@ fn main() -> ! {
 }
 
 fn run() -> Result<(), Error> {
-    let mut mis = SampleAllocator::<3, f32>::new(Config::new(Rule::MEq))?;
-    for k in 0..32u8 {
-        let x = (f32::from(k) + 0.5) / 32.0;
-        let i = mis.select(x);
-        mis.record(i, x * x, &[1.0, 2.0 * x, 3.0 * x * x])?;
-    }
-    mis.update();
+    // The scenario the host check recomputes (misalloc_support::scenario).
+    let mut mis = defmt_log_state()?;
     // A refused sample: the Error, formatted by defmt.
-    match mis.record(0, f32::NAN, &[1.0, 1.0, 1.0]) {
+    let (i, f, pdfs) = DEFMT_LOG_REFUSED;
+    match mis.record(i, f, &pdfs) {
         Err(e) => defmt::info!("refused: {}", e),
         Ok(_) => return Err(Error::NonFiniteValue),
     }
