@@ -46,7 +46,8 @@ pub const FIRST_EPOCH: u64 = 128;
 /// run's standard deviation (`+10.3` standard errors of that mean; the
 /// plain mean on the same seeds: `−0.22`), so the squared bias is `0.5 %` of
 /// the mean squared error (`N·MSE` 0.029, against the plain mean's 0.246).
-/// On Examples 1 and 2 it is below what 20 000 runs resolve. For one
+/// On Examples 1 and 2 it is within 2 standard errors over the same runs
+/// (`+0.80`, `+1.53`): below about 0.025 of a run's deviation. For one
 /// estimate that is small beside its standard error (about 14 times the
 /// bias there), but it does not average out: a combination of `R` such
 /// estimates is off by about `0.073·√R` of its own standard error, 2 of
