@@ -454,7 +454,8 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
     /// state's; call [`SampleAllocator::update`] afterwards. The gradient windows
     /// of [`crate::Strategy::Optimal`] combine too, weighted by their counts, which is
     /// right when both states sampled with the same `α` (a
-    /// [`SampleAllocator::fork`]). With [`crate::Forgetting`], both are taken
+    /// [`SampleAllocator::fork`]); under a [`crate::Rule`], whose adapter
+    /// keeps no window, another strategy's window is not taken. With [`crate::Forgetting`], both are taken
     /// as gathered over the same stretch of the stream (parallel workers), and
     /// this state's half-life is kept. [`Error::Overflow`] leaves this state unchanged.
     ///
@@ -467,7 +468,9 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
         let estimator = self.estimator.merged(&other.estimator)?;
         self.techniques = techniques;
         self.estimator = estimator;
-        self.adapter.merge(&other.adapter);
+        if !matches!(self.config.strategy(), crate::Strategy::Rule(_)) {
+            self.adapter.merge(&other.adapter);
+        }
         Ok(())
     }
 }

@@ -5,9 +5,33 @@
 //! float type and the technique count `N`) followed by the state's fields as
 //! stored ([`Checkpointed::Stored`], opaque), in a format of the caller's
 //! choice: `postcard` on a microcontroller or over MPI, JSON for a person.
-//! Floats are stored as they are, so a checkpoint restores the state bit for
-//! bit, and a run resumed from one gives the bits of the run that was never
-//! interrupted.
+//! Floats are stored as they are, so in a format that reads every float back
+//! as it was written a checkpoint restores the state bit for bit, and a run
+//! resumed from one gives the bits of the run that was never interrupted.
+//! Nothing is stored that could be recomputed (the retention `λ` of
+//! [`Forgetting`] follows from its half-life on decoding).
+//!
+//! Which formats give bit-exact resume: binary ones that store the float's
+//! bits (`postcard`, `bincode`, CBOR, MessagePack), and `serde_json` with
+//! its `float_roundtrip` feature. `serde_json` with its default features
+//! reads some `f64` floats back an ulp off (7 % of the floats of the test
+//! suite's allocator checkpoints; none of their `f32` ones): such a
+//! checkpoint still decodes, to a valid state whose floats are each within
+//! an ulp of the checkpointed ones, and the run resumes, but not with the
+//! uninterrupted run's bits. A [`TechniqueSequence`] is the exception in
+//! principle: its counts are checked exactly against its `α`
+//! (`|n_i − β_i t| < 1`), so an `α` an ulp off can be refused (`"counts"`;
+//! none of 432 such round trips was); checkpoint it in a bit-exact format.
+//!
+//! Every state the public calls reach (samples recorded and learned,
+//! updates, forks, merges of states of other configurations, strategies or
+//! half-lives, a state merged with itself until its counts reach the count
+//! type) checkpoints and restores to an equal state. The checks are the
+//! invariants those calls keep, no stricter: under a [`crate::Rule`] the
+//! adapter's window is empty because [`SampleAllocator::merge`] does not
+//! take another strategy's window there, and a technique's weight is at
+//! most its count because a merge beyond the count type is
+//! [`Error::Overflow`] instead of a saturated count.
 //!
 //! Decoding validates: a corrupted or hand-edited checkpoint (a NaN or
 //! infinite moment, a negative sum of squares, counts that disagree, `α` off
@@ -19,8 +43,14 @@
 //! Two paths:
 //!
 //! * **Direct**: `Serialize` and `Deserialize` on the state types themselves.
-//!   A refused checkpoint is the format's error, with the [`Error`]'s text as
-//!   its message (`serde::de::Error::custom`).
+//!   A refused checkpoint is the format's error, made by
+//!   `serde::de::Error::custom` from the [`Error`]. Whether the [`Error`]'s
+//!   text reaches the caller is the format's: `serde_json` keeps it (its
+//!   message reads `checkpoint holds an invalid state (alpha off the
+//!   simplex)`, with the position); `postcard` drops every custom message
+//!   and reports `postcard::Error::SerdeDeCustom` ("Serde Deserialization
+//!   Error") whatever the reason. For the reason in any format, take the
+//!   typed path.
 //! * **Typed**: decode a [`Checkpoint<T>`] (the same bytes), then
 //!   [`Checkpoint::restore`] it, whose error is the [`Error`] itself
 //!   ([`Error::InvalidCheckpoint`], [`Error::UnsupportedVersion`],
@@ -641,7 +671,6 @@ serde_via_checkpoint!([F: Float] DecayingAccumulator<F>);
 #[serde(bound = "")]
 pub struct ForgettingStored<const N: usize, F: Float> {
     half_life: u64,
-    retention: F,
     techniques: Array<DecayingStored<F>, N>,
 }
 
@@ -653,15 +682,16 @@ impl<const N: usize, F: Float> Checkpointed for Forgetting<N, F> {
     fn store(&self) -> ForgettingStored<N, F> {
         ForgettingStored {
             half_life: self.half_life.samples(),
-            retention: self.retention,
             techniques: Array(self.techniques.map(|t| t.store())),
         }
     }
-    /// A valid half-life, its retention bit for bit, and every technique's
-    /// accumulator valid in a stream of the memory's total sample count.
+    /// A valid half-life, and every technique's accumulator valid in a
+    /// stream of the memory's total sample count. The retention `λ` is not
+    /// stored: it is the half-life's ([`HalfLife::retention`]), recomputed,
+    /// so a format that reads a float back an ulp off cannot make it
+    /// disagree with the half-life.
     fn restore(s: ForgettingStored<N, F>) -> Result<Self, Error> {
         let half_life = HalfLife::new(s.half_life).map_err(|_| invalid("half_life"))?;
-        require(s.retention == half_life.retention::<F>(), "retention")?;
         let steps = s.techniques.0.iter().fold(0u64, |a, t| a.saturating_add(t.count));
         let mut techniques = [DecayingAccumulator::new(); N];
         for (t, stored) in techniques.iter_mut().zip(s.techniques.0) {
@@ -670,7 +700,7 @@ impl<const N: usize, F: Float> Checkpointed for Forgetting<N, F> {
         Ok(Forgetting {
             techniques,
             half_life,
-            retention: s.retention,
+            retention: half_life.retention(),
         })
     }
 }

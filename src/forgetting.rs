@@ -92,9 +92,9 @@ impl<F: Float> DecayingAccumulator<F> {
     }
 
     /// The samples of this technique since the start, forgotten or not
-    /// (saturating at the count type's maximum: `u32::MAX` for `f32`; a
-    /// merge saturates too). The weight is at most the count until it
-    /// saturates.
+    /// (saturating at the count type's maximum, `u32::MAX` for `f32`, as
+    /// samples are added; a merge beyond it is [`Error::Overflow`], as
+    /// [`crate::RunningMoments::merge`]'s). The weight is at most the count.
     pub fn count(&self) -> u64 {
         self.count.into()
     }
@@ -189,8 +189,13 @@ impl<F: Float> DecayingAccumulator<F> {
     /// The combination of two accumulators of the same technique gathered
     /// over the same stretch of time (a fork and its parent): weights add, and
     /// means and deviations combine by Chan's formula with the weights as counts.
+    /// [`Error::Overflow`] if the combined count is beyond the count type:
+    /// a saturated count would no longer bound the weight, which goes on
+    /// adding up (the weight bounded by the count is an invariant a
+    /// checkpoint is checked for).
     fn merged(&self, other: &Self) -> Result<Self, Error> {
-        let count = saturating_count::<F>(self.count().saturating_add(other.count()));
+        let total = self.count().checked_add(other.count()).ok_or(Error::Overflow)?;
+        let count = F::Count::try_from(total).map_err(|_| Error::Overflow)?;
         if other.weight <= F::ZERO {
             return Ok(DecayingAccumulator { count, ..*self });
         }
@@ -226,14 +231,6 @@ impl<F: Float> DecayingAccumulator<F> {
 fn saturating_increment<F: Float>(count: F::Count) -> F::Count {
     let n: u64 = count.into();
     F::Count::try_from(n.saturating_add(1)).unwrap_or(count)
-}
-
-/// `n` in the count type, or its maximum: `u32::MAX` for `f32` (whose count
-/// is a `u32`; `f64`'s `u64` holds every `n`).
-fn saturating_count<F: Float>(n: u64) -> F::Count {
-    F::Count::try_from(n)
-        .or_else(|_| F::Count::try_from(u64::from(u32::MAX)))
-        .unwrap_or(F::NO_COUNT)
 }
 
 /// One weighted Welford step: a value `x` of weight 1 joins values of total
@@ -417,20 +414,37 @@ mod tests {
         a_forgotten_technique_keeps_its_moments::<f32>();
     }
 
-    /// A merge at the count limit saturates the count.
-    #[test]
-    fn merged_counts_saturate() {
+    /// A merge beyond the count type is `Overflow` and changes nothing: the
+    /// count never saturates under a weight that goes on adding up.
+    /// `merges` self-merges of two samples fit (`2 · 2^merges = last`), the
+    /// next is beyond the count type.
+    fn a_merge_beyond_the_count_type_overflows<F: Float>(merges: u32, last: u64) {
         let mut mis = SampleAllocator::with_memory(
-            Config::<1, f32>::new(Rule::MEq),
+            Config::<1, F>::new(Rule::MEq),
             Forgetting::new(HalfLife::new(u64::MAX).unwrap()),
         )
         .unwrap();
-        mis.learn(0, 1.0, &[1.0]).unwrap();
-        mis.learn(0, 2.0, &[1.0]).unwrap();
-        for _ in 0..40 {
+        mis.learn(0, F::ONE, &[F::ONE]).unwrap();
+        mis.learn(0, F::ONE + F::ONE, &[F::ONE]).unwrap();
+        for _ in 0..merges {
             let copy = mis.clone();
             mis.merge(&copy).unwrap();
         }
-        assert_eq!(mis.samples(), [u64::from(u32::MAX)]);
+        assert_eq!(mis.samples(), [last]);
+        let (before, copy) = (mis.clone(), mis.clone());
+        assert_eq!(mis.merge(&copy), Err(crate::Error::Overflow));
+        assert_eq!(mis, before);
+        let weight = mis.technique(0).unwrap().weight().into_f64();
+        assert!(weight <= mis.samples()[0] as f64, "{weight:e}");
+    }
+
+    #[test]
+    fn a_merge_beyond_the_count_type_overflows_f64() {
+        a_merge_beyond_the_count_type_overflows::<f64>(62, 1 << 63);
+    }
+
+    #[test]
+    fn a_merge_beyond_the_count_type_overflows_f32() {
+        a_merge_beyond_the_count_type_overflows::<f32>(30, 1 << 31);
     }
 }

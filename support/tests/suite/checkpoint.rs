@@ -23,6 +23,7 @@ use misalloc_support::oracle::{self, lit, OracleFloat, ValidState};
 use misalloc_support::resume::{run, sample_of, uniform};
 use proptest::collection::vec;
 use proptest::prelude::*;
+use proptest::strategy::Strategy as _;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -507,11 +508,22 @@ fn an_invalid_configuration_or_memory_is_an_invalid_checkpoint() {
         })
     );
     let tracking = SampleAllocator::with_memory(Config::<2>::new(Rule::MEq), forgetting::<2, f64>()).expect("valid");
-    let mut value = serde_json::to_value(&tracking).expect("encodes");
-    value["body"]["memory"]["retention"] = serde_json::json!(0.5);
-    let typed: Checkpoint<SampleAllocator<2, f64, RunningMoments, Forgetting<2>>> =
-        serde_json::from_value(value).expect("the format decodes");
-    assert_eq!(typed.restore(), Err(Error::InvalidCheckpoint { what: "retention" }));
+    let edit = |half_life: u64| {
+        let mut value = serde_json::to_value(&tracking).expect("encodes");
+        // The retention is not stored: it follows from the half-life.
+        assert_eq!(value["body"]["memory"].get("retention"), None);
+        value["body"]["memory"]["half_life"] = serde_json::json!(half_life);
+        serde_json::from_value::<Checkpoint<SampleAllocator<2, f64, RunningMoments, Forgetting<2>>>>(value)
+            .expect("the format decodes")
+            .restore()
+    };
+    assert_eq!(edit(0), Err(Error::InvalidCheckpoint { what: "half_life" }));
+    let other = edit(5).expect("restores");
+    assert_eq!(other.memory().half_life().samples(), 5);
+    assert_eq!(
+        other.memory().retention(),
+        HalfLife::new(5).expect("valid").retention::<f64>()
+    );
 }
 
 #[test]
@@ -539,4 +551,435 @@ fn counts_that_disagree_are_an_invalid_checkpoint() {
     value["body"]["planned"] = serde_json::json!([0, 2]);
     let typed: Checkpoint<Batch<2>> = serde_json::from_value(value).expect("the format decodes");
     assert_eq!(typed.restore(), Err(Error::InvalidCheckpoint { what: "recorded" }));
+}
+
+// ---------------------------------------------------------------- JSON
+
+/// JSON text of `state` (serde_json, which the suite builds with its
+/// `float_roundtrip` feature: every float reads back bit for bit).
+fn json<T: Serialize>(state: &T) -> String {
+    serde_json::to_string(state).expect("a state encodes")
+}
+
+/// A run checkpointed to JSON text and resumed at each sample of `stops`
+/// ends with the uninterrupted run's bits.
+fn json_resumes<const N: usize, F: OracleFloat, E, M>(strategy: Strategy, memory: M, total: u64, stops: &[u64])
+where
+    E: Estimator<N, F> + Checkpointed,
+    M: Memory<N, F> + Checkpointed,
+    SampleAllocator<N, F, E, M>: Checkpointed + Serialize + DeserializeOwned + ValidState + PartialEq,
+{
+    let (seed, every) = (0x1507 ^ N as u64, 50);
+    let mut whole = fresh::<N, F, E, M>(strategy, memory.clone());
+    run(&mut whole, seed, 0, total, every);
+    for &stop in stops {
+        let mut first = fresh::<N, F, E, M>(strategy, memory.clone());
+        run(&mut first, seed, 0, stop, every);
+        let text = json(&first);
+        let mut resumed: SampleAllocator<N, F, E, M> = serde_json::from_str(&text).expect("decodes");
+        assert!(resumed == first, "{strategy:?}, {}: not bit for bit at {stop}", F::NAME);
+        assert_eq!(bytes(&resumed), bytes(&first));
+        let typed: Checkpoint<SampleAllocator<N, F, E, M>> = serde_json::from_str(&text).expect("decodes");
+        assert!(typed.restore().expect("restores") == first);
+        run(&mut resumed, seed, stop, total, every);
+        assert_eq!(
+            bytes(&resumed),
+            bytes(&whole),
+            "{strategy:?}, {} N = {N}: resumed from JSON at {stop} of {total}",
+            F::NAME
+        );
+    }
+}
+
+test_variants! {
+    fn <F>() {
+        let stops = [0, 1, 49, 50, 51, 160, 300];
+        for strategy in Strategy::ALL {
+            json_resumes::<2, F, RunningMoments<F>, _>(strategy, Cumulative::new(), 300, &stops);
+            json_resumes::<2, F, ControlVariates<2, F>, _>(strategy, Cumulative::new(), 300, &stops);
+            json_resumes::<2, F, PrecisionWeighted<F>, _>(strategy, Cumulative::new(), 300, &stops);
+            json_resumes::<3, F, RunningMoments<F>, _>(strategy, forgetting(), 300, &stops);
+            json_resumes::<3, F, ControlVariates<3, F>, _>(strategy, forgetting(), 300, &stops);
+            json_resumes::<2, F, PrecisionWeighted<F>, _>(strategy, forgetting(), 300, &stops);
+        }
+    }
+    a_run_resumed_from_json_is_bit_exact_with_float_roundtrip_f64 = <f64>;
+    a_run_resumed_from_json_is_bit_exact_with_float_roundtrip_f32 = <f32>;
+}
+
+/// What serde_json's default parser (without `float_roundtrip`) may read
+/// for the float `x` of type `F` written as text: `x` or a neighbour one
+/// ulp away, the same for the same bits (a parse is a function of the text,
+/// and the text of the value), zero exactly. Which one is a hash of the bits.
+fn nudged<F: OracleFloat>(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let single = F::NAME == "f32";
+    let bits = if single {
+        u64::from((x as f32).to_bits())
+    } else {
+        x.to_bits()
+    };
+    match bits.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 62 {
+        0 => x,
+        1 | 2 if single => f64::from(f32::from_bits((x as f32).to_bits() + 1)),
+        1 | 2 => f64::from_bits(x.to_bits() + 1),
+        _ if single => f64::from(f32::from_bits((x as f32).to_bits() - 1)),
+        _ => f64::from_bits(x.to_bits() - 1),
+    }
+}
+
+/// Every float of a JSON value [`nudged`]; how many moved.
+fn nudge_all<F: OracleFloat>(value: &mut serde_json::Value) -> usize {
+    match value {
+        serde_json::Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().expect("a float");
+            let y = nudged::<F>(x);
+            *n = serde_json::Number::from_f64(y).expect("finite");
+            usize::from(x.to_bits() != y.to_bits())
+        }
+        serde_json::Value::Array(items) => items.iter_mut().map(nudge_all::<F>).sum(),
+        serde_json::Value::Object(fields) => fields.values_mut().map(nudge_all::<F>).sum(),
+        _ => 0,
+    }
+}
+
+/// The largest distance in ulps of `F` between the floats of two JSON
+/// values of the same shape.
+fn ulps_apart<F: OracleFloat>(a: &serde_json::Value, b: &serde_json::Value) -> u64 {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) if x.is_f64() || y.is_f64() => {
+            let (x, y) = (x.as_f64().expect("a float"), y.as_f64().expect("a float"));
+            // Monotonic in the value, ±0 alike.
+            let key = |v: f64| -> i64 {
+                let (magnitude, negative) = if F::NAME == "f32" {
+                    let b = (v as f32).to_bits();
+                    (i64::from(b & 0x7fff_ffff), b >> 31 == 1)
+                } else {
+                    let b = v.to_bits();
+                    ((b & !(1 << 63)) as i64, b >> 63 == 1)
+                };
+                if negative {
+                    -magnitude
+                } else {
+                    magnitude
+                }
+            };
+            key(x).abs_diff(key(y))
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len());
+            x.iter().zip(y).map(|(x, y)| ulps_apart::<F>(x, y)).max().unwrap_or(0)
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            assert_eq!(x.len(), y.len());
+            x.iter().map(|(k, v)| ulps_apart::<F>(v, &y[k])).max().unwrap_or(0)
+        }
+        _ => {
+            assert_eq!(a, b);
+            0
+        }
+    }
+}
+
+/// A run's state at each of `stops`, written as JSON and read back with
+/// every float up to an ulp off (as serde_json's default parser may):
+/// decodes, each float within one ulp of the state's, holds every
+/// invariant, and resumes (more samples, a fork merged back, updates) with
+/// the invariants holding.
+fn json_nudged_resumes<const N: usize, F: OracleFloat, E, M>(strategy: Strategy, memory: M, stops: &[u64]) -> usize
+where
+    E: Estimator<N, F> + Checkpointed,
+    M: Memory<N, F> + Checkpointed,
+    SampleAllocator<N, F, E, M>: Checkpointed + Serialize + DeserializeOwned + ValidState,
+{
+    let mut moved = 0;
+    for &stop in stops {
+        let mut first = fresh::<N, F, E, M>(strategy, memory.clone());
+        run(&mut first, 0x0d1ff ^ stop, 0, stop, 40);
+        let exact = serde_json::to_value(&first).expect("encodes");
+        let mut value = exact.clone();
+        moved += nudge_all::<F>(&mut value);
+        let text = serde_json::to_string(&value).expect("encodes");
+        let typed = serde_json::from_str::<Checkpoint<SampleAllocator<N, F, E, M>>>(&text)
+            .expect("the format decodes")
+            .restore();
+        let mut resumed: SampleAllocator<N, F, E, M> = serde_json::from_str(&text)
+            .unwrap_or_else(|e| panic!("{strategy:?}, {} N = {N}: refused at {stop}: {e} ({typed:?})", F::NAME));
+        let back = serde_json::to_value(&resumed).expect("encodes");
+        assert!(ulps_apart::<F>(&back, &exact) <= 1, "more than an ulp off");
+        resumed.check_invariants();
+        run(&mut resumed, 3, stop, stop + 100, 30);
+        let mut fork = resumed.fork();
+        run(&mut fork, 4, 0, 20, 10);
+        let _ = resumed.merge(&fork);
+        resumed.update();
+        resumed.check_invariants();
+    }
+    moved
+}
+
+test_variants! {
+    fn <F>() {
+        let stops = [0, 1, 39, 40, 41, 200, 500];
+        let mut moved = 0;
+        for strategy in Strategy::ALL {
+            moved += json_nudged_resumes::<2, F, RunningMoments<F>, _>(strategy, Cumulative::new(), &stops);
+            moved += json_nudged_resumes::<2, F, ControlVariates<2, F>, _>(strategy, Cumulative::new(), &stops);
+            moved += json_nudged_resumes::<2, F, PrecisionWeighted<F>, _>(strategy, Cumulative::new(), &stops);
+            moved += json_nudged_resumes::<3, F, RunningMoments<F>, _>(strategy, forgetting(), &stops);
+            moved += json_nudged_resumes::<3, F, ControlVariates<3, F>, _>(strategy, forgetting(), &stops);
+            moved += json_nudged_resumes::<2, F, PrecisionWeighted<F>, _>(strategy, forgetting(), &stops);
+            let tight = Forgetting::new(HalfLife::new(1).expect("valid"));
+            moved += json_nudged_resumes::<2, F, RunningMoments<F>, _>(strategy, tight, &stops);
+        }
+        // The model moves about half the floats: the test is not vacuous.
+        assert!(moved > 1000, "{moved} floats moved");
+    }
+    a_checkpoint_read_an_ulp_off_decodes_and_resumes_f64 = <f64>;
+    a_checkpoint_read_an_ulp_off_decodes_and_resumes_f32 = <f32>;
+}
+
+// ---------------------------------------------------------------- reachable states
+
+/// One public call (or a few) on a pool of states of one type.
+#[derive(Clone, Debug)]
+enum Op {
+    /// `samples` samples of the run seeded `seed` into state `state`.
+    Record { state: usize, seed: u64, samples: u64 },
+    /// `update()`.
+    Update { state: usize },
+    /// State `into` becomes a fork of state `from`.
+    Fork { from: usize, into: usize },
+    /// State `from` merged into state `into` (of another configuration,
+    /// strategy or half-life, or the same state's copy).
+    Merge { into: usize, from: usize },
+    /// State `state` merged with its own copy, `times` times over.
+    SelfMerge { state: usize, times: u32 },
+    /// `take_estimate()`.
+    TakeEstimate { state: usize },
+}
+
+const POOL: usize = 3;
+
+fn op() -> impl proptest::strategy::Strategy<Value = Op> {
+    let s = 0..POOL;
+    prop_oneof![
+        3 => (s.clone(), any::<u64>(), 1..80u64).prop_map(|(state, seed, samples)| Op::Record { state, seed, samples }),
+        2 => s.clone().prop_map(|state| Op::Update { state }),
+        1 => (s.clone(), s.clone()).prop_map(|(from, into)| Op::Fork { from, into }),
+        3 => (s.clone(), s.clone()).prop_map(|(into, from)| Op::Merge { into, from }),
+        1 => (s.clone(), 1..90u32).prop_map(|(state, times)| Op::SelfMerge { state, times }),
+        1 => s.prop_map(|state| Op::TakeEstimate { state }),
+    ]
+}
+
+/// `state` encodes (postcard) and decodes to an equal state, bit for bit.
+fn restores<T>(state: &T, what: &dyn std::fmt::Debug) -> T
+where
+    T: Checkpointed + Serialize + DeserializeOwned + PartialEq + std::fmt::Debug,
+{
+    let encoded = bytes(state);
+    let decoded: T = match postcard::from_bytes(&encoded) {
+        Ok(decoded) => decoded,
+        Err(e) => {
+            let typed = postcard::from_bytes::<Checkpoint<T>>(&encoded).map(Checkpoint::restore);
+            panic!("a reached state is refused after {what:?}: {e} ({typed:?})")
+        }
+    };
+    assert_eq!(&decoded, state, "after {what:?}");
+    assert_eq!(bytes(&decoded), encoded, "not bit for bit after {what:?}");
+    decoded
+}
+
+/// A pool of states under configurations `setups` (strategy, floor, warm-up
+/// and memory each), driven by `ops`: after every call each state reached
+/// checkpoints and restores to an equal state that behaves identically
+/// afterwards (the same bits after more samples, a fork merged back, an
+/// update and an estimate taken).
+fn reachable<const N: usize, F: OracleFloat, E, M>(setups: &[(usize, usize, M); POOL], ops: &[Op])
+where
+    E: Estimator<N, F> + Checkpointed,
+    M: Memory<N, F> + Checkpointed,
+    SampleAllocator<N, F, E, M>: Checkpointed + Serialize + DeserializeOwned + ValidState + PartialEq + std::fmt::Debug,
+{
+    let floors = [Config::<N, F>::new(Rule::MEq).floor(), F::ZERO, lit(0.5 / N as f64)];
+    let mut pool: Vec<SampleAllocator<N, F, E, M>> = setups
+        .iter()
+        .map(|(strategy, floor, memory)| {
+            let config = Config::new(Strategy::ALL[strategy % 8])
+                .with_floor(floors[floor % 3])
+                .with_warmup(misalloc::Warmup::new(2 + 2 * (*floor as u16 % 2)).expect("valid"));
+            SampleAllocator::with_estimator_and_memory(config, memory.clone()).expect("a valid configuration")
+        })
+        .collect();
+    for (step, op) in ops.iter().enumerate() {
+        let changed = match *op {
+            Op::Record { state, seed, samples } => {
+                run(&mut pool[state], seed, 0, samples, 25);
+                state
+            }
+            Op::Update { state } => {
+                pool[state].update();
+                state
+            }
+            Op::Fork { from, into } => {
+                pool[into] = pool[from].fork();
+                into
+            }
+            Op::Merge { into, from } => {
+                let (other, before) = (pool[from].clone(), pool[into].clone());
+                if pool[into].merge(&other).is_err() {
+                    assert_eq!(pool[into], before, "a refused merge changed the state");
+                }
+                into
+            }
+            Op::SelfMerge { state, times } => {
+                for k in 0..times {
+                    let copy = pool[state].clone();
+                    if pool[state].merge(&copy).is_err() {
+                        assert_eq!(pool[state], copy, "a refused merge changed the state");
+                        break;
+                    }
+                    restores(&pool[state], &(op, k));
+                }
+                state
+            }
+            Op::TakeEstimate { state } => {
+                let _ = pool[state].take_estimate();
+                state
+            }
+        };
+        let mut a = pool[changed].clone();
+        a.check_invariants();
+        let mut b = restores(&a, op);
+        b.check_invariants();
+        let seed = 0xbe11 ^ step as u64;
+        for s in [&mut a, &mut b] {
+            run(s, seed, 0, 30, 10);
+            let mut fork = s.fork();
+            run(&mut fork, seed ^ 1, 0, 10, 5);
+            let _ = s.merge(&fork);
+            s.update();
+        }
+        assert_eq!(
+            bytes(&a),
+            bytes(&b),
+            "the restored state behaves otherwise after {op:?}"
+        );
+        assert_eq!(
+            oracle::estimate_bits(a.take_estimate()),
+            oracle::estimate_bits(b.take_estimate())
+        );
+    }
+}
+
+/// [`reachable`] for estimator and memory pair `kind` (0 to 5), half-lives
+/// from `half_lives`.
+fn reachable_kind<const N: usize, F: OracleFloat>(kind: usize, setups: [(usize, usize, u64); POOL], ops: &[Op]) {
+    let cumulative = setups.map(|(s, f, _)| (s, f, Cumulative::<N, F>::new()));
+    let forgetting = setups.map(|(s, f, h)| (s, f, Forgetting::<N, F>::new(HalfLife::new(h).expect("valid"))));
+    match kind {
+        0 => reachable::<N, F, RunningMoments<F>, _>(&cumulative, ops),
+        1 => reachable::<N, F, ControlVariates<N, F>, _>(&cumulative, ops),
+        2 => reachable::<N, F, PrecisionWeighted<F>, _>(&cumulative, ops),
+        3 => reachable::<N, F, RunningMoments<F>, _>(&forgetting, ops),
+        4 => reachable::<N, F, ControlVariates<N, F>, _>(&forgetting, ops),
+        _ => reachable::<N, F, PrecisionWeighted<F>, _>(&forgetting, ops),
+    }
+}
+
+fn setup() -> impl proptest::strategy::Strategy<Value = (usize, usize, u64)> {
+    (
+        0..8usize,
+        0..6usize,
+        prop_oneof![Just(1u64), Just(7), Just(97), Just(u64::MAX), 1..10_000u64],
+    )
+}
+
+proptest_variants! {
+    fn <N, F>(
+        kind in 0..6usize,
+        setups in [setup(), setup(), setup()],
+        ops in vec(op(), 1..14),
+    ) {
+        reachable_kind::<N, F>(kind, setups, &ops);
+    }
+    every_reachable_state_checkpoints_and_restores_2 = <2, f64>;
+    every_reachable_state_checkpoints_and_restores_3 = <3, f64>;
+    every_reachable_state_checkpoints_and_restores_2_f32 = <2, f32>;
+    every_reachable_state_checkpoints_and_restores_3_f32 = <3, f32>;
+}
+
+/// The two states the property found refused, as fixed cases: a rule's state
+/// merged with `Strategy::Optimal`'s, and a forgetting state merged with
+/// itself until its counts are the count type's maximum (43 merges in
+/// `f32`, 76 in `f64` were refused a checkpoint: the counts saturated while
+/// the weights went on doubling).
+fn reached_by_merges<F: OracleFloat>() {
+    let rule = (1, 0, 97);
+    let optimal = (6, 0, 97);
+    let ops = [
+        Op::Record {
+            state: 1,
+            seed: 5,
+            samples: 40,
+        },
+        Op::Merge { into: 0, from: 1 },
+        Op::Record {
+            state: 2,
+            seed: 6,
+            samples: 3,
+        },
+        // Without an estimate the merges go on until the memory's counts
+        // reach the count type's maximum.
+        Op::TakeEstimate { state: 2 },
+        Op::SelfMerge { state: 2, times: 90 },
+    ];
+    for kind in 0..6 {
+        reachable_kind::<2, F>(kind, [rule, optimal, rule], &ops);
+        reachable_kind::<3, F>(kind, [rule, optimal, optimal], &ops);
+    }
+}
+
+test_variants! {
+    fn <F>() {
+        reached_by_merges::<F>();
+    }
+    states_reached_by_merges_checkpoint_f64 = <f64>;
+    states_reached_by_merges_checkpoint_f32 = <f32>;
+}
+
+/// The direct path's error is the format's: serde_json carries the
+/// `Error`'s text, postcard only `SerdeDeCustom` ("Serde Deserialization
+/// Error"), whatever the reason; the typed path gives the `Error` in both.
+fn the_direct_path_reports_what_the_format_keeps<F: OracleFloat>() {
+    let mut value = serde_json::to_value(Mixture::<3, F>::equal()).expect("encodes");
+    value["body"]["alpha"] = serde_json::json!([0.5, 0.5, 0.5]);
+    let text = value.to_string();
+    let want = Error::InvalidCheckpoint {
+        what: "alpha off the simplex",
+    };
+    let typed: Checkpoint<Mixture<3, F>> = serde_json::from_str(&text).expect("the format decodes");
+    assert_eq!(typed.clone().restore(), Err(want));
+    let message = serde_json::from_str::<Mixture<3, F>>(&text)
+        .expect_err("refused")
+        .to_string();
+    assert!(message.starts_with(&want.to_string()), "{message}");
+    // The same checkpoint in postcard.
+    let encoded = bytes(&typed);
+    assert_eq!(restored::<Mixture<3, F>>(&encoded), Err(want));
+    let refused = postcard::from_bytes::<Mixture<3, F>>(&encoded).expect_err("refused");
+    assert_eq!(refused, postcard::Error::SerdeDeCustom);
+    assert_eq!(refused.to_string(), "Serde Deserialization Error");
+}
+
+test_variants! {
+    fn <F>() {
+        the_direct_path_reports_what_the_format_keeps::<F>();
+    }
+    the_direct_path_reports_what_the_format_keeps_f64 = <f64>;
+    the_direct_path_reports_what_the_format_keeps_f32 = <f32>;
 }
