@@ -14,7 +14,11 @@
 //! own encoding, and goes on holding
 //! the invariants through 48 more samples, a fork merged back and updates
 //! (for the other types: more steps, a full batch's estimate, an added
-//! estimate).
+//! estimate). A decoded allocator is then merged both ways with a state of
+//! another strategy (`Strategy::ALL` at the input's length) and merged with
+//! itself (up to 95 times, the first byte; until a merge overflows): every
+//! state reached on the way checkpoints and restores bit for bit, through
+//! postcard and JSON (`serde_json` with `float_roundtrip`).
 
 use arbitrary::{Arbitrary, Result, Unstructured};
 use misalloc::checkpoint::{Checkpoint, Checkpointed};
@@ -106,13 +110,62 @@ where
         return;
     };
     mis.check_invariants();
+    restores(&mis, "decoded");
     samples(&mut mis, 7, 0, 32, 8);
     mis.check_invariants();
+    restores(&mis, "sampled");
     let mut fork = mis.fork();
     samples(&mut fork, 8, 0, 16, 4);
     let _ = mis.merge(&fork);
+    restores(&mis, "a fork merged back");
     mis.update();
     mis.check_invariants();
+    restores(&mis, "updated");
+    // A state of another strategy (and the default floor and warm-up), with
+    // the same memory settings, merged both ways.
+    let strategy = Strategy::ALL[bytes.len() % Strategy::ALL.len()];
+    let Ok(mut other) =
+        SampleAllocator::<N, F, E, M>::with_estimator_and_memory(Config::new(strategy), mis.memory().clone())
+    else {
+        return;
+    };
+    samples(&mut other, 9, 0, 24, 12);
+    let _ = other.merge(&mis);
+    other.check_invariants();
+    restores(&other, "merged into another strategy's state");
+    let _ = mis.merge(&other);
+    mis.check_invariants();
+    restores(&mis, "merged with another strategy's state");
+    // Merged with itself until a merge overflows: the counts reach the count
+    // type's maximum in 32 (`f32`) or 64 (`f64`) merges at most, and every
+    // state on the way checkpoints.
+    let _ = mis.take_estimate();
+    let times = bytes.first().map_or(0, |&b| usize::from(b % 96));
+    for _ in 0..times {
+        let copy = mis.clone();
+        if mis.merge(&copy).is_err() {
+            assert_eq!(encode(&mis), encode(&copy), "a refused merge changed the state");
+            break;
+        }
+        restores(&mis, "merged with itself");
+    }
+    mis.check_invariants();
+    mis.update();
+    restores(&mis, "merged with itself, updated");
+}
+
+/// A state the public calls reached: it checkpoints (postcard and JSON with
+/// `float_roundtrip`) and restores to the same bits.
+fn restores<T>(state: &T, what: &str)
+where
+    T: Checkpointed + Serialize + DeserializeOwned,
+{
+    let encoded = encode(state);
+    let back: T = postcard::from_bytes(&encoded).unwrap_or_else(|e| panic!("{what}: a reached state is refused: {e}"));
+    assert_eq!(encode(&back), encoded, "{what}: not bit for bit");
+    let text = serde_json::to_string(state).expect("a state encodes");
+    let back: T = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{what}: refused in JSON: {e}"));
+    assert_eq!(encode(&back), encoded, "{what}: not bit for bit through JSON");
 }
 
 fn sequence<const N: usize, F: FuzzFloat>(bytes: &[u8]) {

@@ -535,7 +535,7 @@ pub fn take_checked<const N: usize, F: FuzzFloat, M: Memory<N, F>>(s: &mut State
     taken
 }
 
-/// `merge`: counts add up (saturating at the count type's limit), the
+/// `merge`: counts add up (a total beyond the count type is `Overflow`), the
 /// estimate is the plain means merged, α, configuration and flag stay, an
 /// empty argument changes nothing; or `Overflow` (the only error) and nothing
 /// changes.
