@@ -550,7 +550,8 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
     /// state's; call [`SampleAllocator::update`] afterwards. The gradient windows
     /// of [`crate::Strategy::Optimal`] combine too, weighted by their counts, which is
     /// right when both states sampled with the same `α` (a
-    /// [`SampleAllocator::fork`]). With [`crate::Forgetting`], both are taken
+    /// [`SampleAllocator::fork`]); under a [`crate::Rule`], whose adapter
+    /// keeps no window, another strategy's window is not taken. With [`crate::Forgetting`], both are taken
     /// as gathered over the same stretch of the stream (parallel workers), and
     /// this state's half-life is kept. The unit
     /// ([`SampleAllocator::scale_exponent`]) stays this state's, or becomes
@@ -572,6 +573,9 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
             (None, Some(_)) => (theirs, 0),
             _ => (mine, 0),
         };
+        // Under a rule the adapter keeps no window: the other's (gathered
+        // under a strategy that keeps one) is not taken.
+        let takes_window = !matches!(self.config.strategy(), crate::Strategy::Rule(_));
         let (techniques, estimator, mut adapter) = if shift == 0 {
             (
                 self.techniques.merged(&other.techniques)?,
@@ -579,16 +583,22 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
                 self.adapter.clone(),
             )
         } else {
-            let window = other.adapter.window_rescaled(shift)?;
+            let window = if takes_window {
+                Some(other.adapter.window_rescaled(shift)?)
+            } else {
+                None
+            };
             let mut adapter = self.adapter.clone();
-            adapter.merge(&window);
+            if let Some(window) = window {
+                adapter.merge(&window);
+            }
             (
                 self.techniques.merged(&other.techniques.rescaled(shift)?)?,
                 self.estimator.merged(&other.estimator.rescaled(shift)?)?,
                 adapter,
             )
         };
-        if shift == 0 {
+        if shift == 0 && takes_window {
             adapter.merge(&other.adapter);
         }
         self.techniques = techniques;
