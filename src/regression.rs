@@ -13,13 +13,14 @@ use crate::float::Float;
 /// ```
 /// use misalloc::{fit_control_variates, CoMoments};
 /// // Y = 2 + 3 Z exactly, over z = −1, 0, 1: the fit recovers β = 3 and the
-/// // estimate ȳ − β z̄ = 2 with no residual.
+/// // estimate ȳ − β z̄ = 2 with no residual; the standard error is the
+/// // rounding floor ε √n (|ȳ| + |β| (1 + |z̄|)) = 5 ε √3.
 /// let m = CoMoments { count: 3, y_mean: 2.0, y_sum_sq_dev: 18.0,
 ///     z_mean: [0.0], z_sum_sq_dev: [[2.0]], zy_sum_dev: [6.0] };
 /// let fit = fit_control_variates(&m)?;
 /// assert_eq!(fit.coefficients, [3.0]);
 /// assert_eq!(fit.estimate.value, 2.0);
-/// assert_eq!(fit.estimate.standard_error, 0.0);
+/// assert_eq!(fit.estimate.standard_error, f64::EPSILON * 3f64.sqrt() * 5.0);
 /// # Ok::<(), misalloc::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,7 +54,13 @@ pub struct ControlVariateFit<const N: usize, F = f64> {
 /// co-moments: `β` minimises the residual sum of squares, the estimate is
 /// the intercept `ȳ − β·z̄`, and its standard error is the ordinary
 /// least-squares one, `s √(1/n + z̄ᵀ S_ZZ⁻¹ z̄)` with `s² = RSS / (n − 1 − r)`
-/// for `r` retained directions, which accounts for the fitted coefficients.
+/// for `r` retained directions, which accounts for the fitted coefficients,
+/// but never below the rounding of the value, `ε √n (|ȳ| + Σ_k |β_k| (1 +
+/// |z̄_k|))` (3.5 standard deviations of the rounding of the running means
+/// under the model of independent rounding errors; a heuristic, which a
+/// worst case of same-signed roundings exceeds). Without the floor an `f` in
+/// the span of the pdfs, whose residual vanishes, reported a standard error
+/// of 0 beside a value a few ulps off.
 ///
 /// **Collinearity.** At a fixed mixture the `Z_k` are exactly collinear
 /// (`Σ α_k Z_k = 0`), so `S_ZZ` is singular and `β` is unique only up to a
@@ -215,15 +222,49 @@ pub fn fit_control_variates<const N: usize, F: Float>(
     if !(value.is_finite() && variance.is_finite() && coefficients.iter().all(|b| b.is_finite())) {
         return Ok(plain);
     }
+    let floor = rounding_floor(n, moments, &coefficients);
     Ok(ControlVariateFit {
         coefficients,
         estimate: Estimate {
             value,
-            standard_error: variance.sqrt(),
+            standard_error: variance.sqrt().max(floor),
             samples: n,
         },
         retained,
     })
+}
+
+/// The least standard error a fit reports: the rounding of its value.
+///
+/// The value `ȳ − Σ β_k z̄_k` is formed from running means, each updated once
+/// per sample: update `j` rounds the mean by up to `u = ε/2` of its size, and
+/// later updates shrink that error by `(1 − 1/j)` each, so the error left of
+/// update `j` is at most `u (j/n)` of its size. Under the usual model of
+/// independent rounding errors (Higham, *Accuracy and Stability of Numerical
+/// Algorithms*, §2.8) the accumulated error has standard deviation
+/// `u √(Σ (j/n)²) ≤ u √(n/3)` times the size of the means, which for `Y` is
+/// about `|ȳ|` and for each `Z_k` at most `1 + |z̄_k|` (a share `p_k/q` is
+/// rounded to `u` of it, and `z = p_k/q − 1`). The floor is `2√3 ≈ 3.5`
+/// times that standard deviation, summed over `Y` and every `β_k Z_k`:
+/// `ε √n (|ȳ| + Σ_k |β_k| (1 + |z̄_k|))`, so that an interval of three
+/// standard errors spans more than ten standard deviations of the rounding
+/// (which also covers the few roundings of the final combination). It matters only
+/// where the residual vanishes (an `f` in the span of the pdfs), where the
+/// least-squares standard error is itself rounding. A worst case of
+/// same-signed roundings, `√(3n)/2` times larger, is not covered.
+fn rounding_floor<const N: usize, F: Float>(n: u64, moments: &CoMoments<N, F>, coefficients: &[F; N]) -> F {
+    let size = coefficients
+        .iter()
+        .zip(&moments.z_mean)
+        .fold(moments.y_mean.abs(), |s, (&beta, &z)| {
+            s + beta.abs() * (F::ONE + z.abs())
+        });
+    let floor = F::MACHINE_EPSILON * F::from_u64(n).sqrt() * size;
+    if floor.is_finite() {
+        floor
+    } else {
+        F::ZERO
+    }
 }
 
 /// The relative pivot at or below which a direction counts as collinear over

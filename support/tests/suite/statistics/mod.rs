@@ -8,6 +8,7 @@ mod convergence;
 mod heavy_tail;
 mod online_moments;
 mod reference;
+mod span_coverage;
 mod tracking;
 mod unbiased;
 mod variance;
