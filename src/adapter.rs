@@ -97,6 +97,9 @@ impl<const N: usize, F: Float> Adapter<N, F> {
     ///
     /// [`Error::Overflow`] where a rescaled mean is not finite.
     pub(crate) fn window_rescaled(&self, shift: i32) -> Result<Self, Error> {
+        if shift == 0 {
+            return Ok(self.clone());
+        }
         let window = self.window.map(|w| rescaled(w, 2, shift));
         if window.iter().all(|w| w.is_finite()) {
             Ok(Adapter { window, ..self.clone() })

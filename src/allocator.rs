@@ -331,10 +331,16 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
         let estimator = self
             .estimator
             .observed(sample.f, ratio, self.mixture.as_array(), pdfs)?;
-        let contribution = sample.scale.reported(ratio, 1);
-        if !contribution.is_finite() {
-            return Err(Error::Overflow);
-        }
+        // In the user's units; at the unit 2^0 (ordinary values) as it is.
+        let contribution = if sample.scale.exponent_or_zero() == 0 {
+            ratio
+        } else {
+            let c = sample.scale.reported(ratio, 1);
+            if !c.is_finite() {
+                return Err(Error::Overflow);
+            }
+            c
+        };
         self.commit(learned, adapter, sample.scale);
         self.estimator = estimator;
         Ok(contribution)
@@ -381,8 +387,14 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
         let learned = self
             .techniques
             .staged(sample.technique, sample.f_over_sum, sample.f_over_own)?;
-        // The batch has no unit of its own: it checks the sample as it comes.
-        let staged = batch.staged(&check(technique, f, pdfs, Scale::ONE)?, f, pdfs)?;
+        // The batch has no unit of its own: it checks the sample as it comes,
+        // which at the unit 2^0 is the state's check.
+        let as_it_comes = if sample.scale.exponent_or_zero() == 0 {
+            sample
+        } else {
+            check(technique, f, pdfs, Scale::ONE)?
+        };
+        let staged = batch.staged(&as_it_comes, f, pdfs)?;
         let adapter = self.adapter.observe_learned(
             self.config.strategy(),
             &self.mixture,
@@ -574,32 +586,19 @@ impl<const N: usize, F: Float, E: Estimator<N, F>, M: Memory<N, F>> SampleAlloca
             _ => (mine, 0),
         };
         // Under a rule the adapter keeps no window: the other's (gathered
-        // under a strategy that keeps one) is not taken.
-        let takes_window = !matches!(self.config.strategy(), crate::Strategy::Rule(_));
-        let (techniques, estimator, mut adapter) = if shift == 0 {
-            (
-                self.techniques.merged(&other.techniques)?,
-                self.estimator.merged(&other.estimator)?,
-                self.adapter.clone(),
-            )
+        // under a strategy that keeps one) is not taken. One path for every
+        // shift (a shift of 0 rescales nothing): no second copy of the
+        // merges in the code.
+        let window = if matches!(self.config.strategy(), crate::Strategy::Rule(_)) {
+            None
         } else {
-            let window = if takes_window {
-                Some(other.adapter.window_rescaled(shift)?)
-            } else {
-                None
-            };
-            let mut adapter = self.adapter.clone();
-            if let Some(window) = window {
-                adapter.merge(&window);
-            }
-            (
-                self.techniques.merged(&other.techniques.rescaled(shift)?)?,
-                self.estimator.merged(&other.estimator.rescaled(shift)?)?,
-                adapter,
-            )
+            Some(other.adapter.window_rescaled(shift)?)
         };
-        if shift == 0 && takes_window {
-            adapter.merge(&other.adapter);
+        let techniques = self.techniques.merged(&other.techniques.rescaled(shift)?)?;
+        let estimator = self.estimator.merged(&other.estimator.rescaled(shift)?)?;
+        let mut adapter = self.adapter.clone();
+        if let Some(window) = window {
+            adapter.merge(&window);
         }
         self.techniques = techniques;
         self.estimator = estimator;

@@ -225,6 +225,9 @@ impl<const N: usize, F: Float> ControlVariates<N, F> {
     /// other's ([`crate::scale`]): `Y`'s stream and the cross moments times
     /// `2^shift`, the controls' moments (ratios of pdfs) unchanged.
     pub(crate) fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        if shift == 0 {
+            return Ok(self.clone());
+        }
         ControlVariates {
             y: self.y.rescaled(shift)?,
             zy_sum_dev: self.zy_sum_dev.map(|c| rescaled(c, 1, shift)),

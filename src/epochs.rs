@@ -206,6 +206,9 @@ impl<const N: usize, F: Float> Observe<N, F> for PrecisionWeighted<F> {
         })
     }
     fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        if shift == 0 {
+            return Ok(self.clone());
+        }
         let open = self.open.rescaled(shift)?;
         let (mean, variance, lag) = (
             rescaled(self.mean, 1, shift),

@@ -396,6 +396,9 @@ impl<const N: usize, F: Float> Remember<N, F> for Forgetting<N, F> {
     }
 
     fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        if shift == 0 {
+            return Ok(self.clone());
+        }
         let mut techniques = self.techniques;
         for t in &mut techniques {
             *t = t.rescaled(shift)?;

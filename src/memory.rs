@@ -154,6 +154,9 @@ impl<const N: usize, F: Float> sealed::Remember<N, F> for Cumulative<N, F> {
     }
 
     fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+        if shift == 0 {
+            return Ok(self.clone());
+        }
         let mut techniques = self.techniques.clone();
         for t in &mut techniques {
             *t = t.rescaled(shift)?;

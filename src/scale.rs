@@ -99,9 +99,12 @@ impl<F: Float> Scale<F> {
     /// stored in this unit, in the user's units: `x · 2^(degree·e)`.
     #[inline]
     pub(crate) fn reported(self, x: F, degree: i32) -> F {
-        match self.exponent_or_zero() {
-            0 => x,
-            e => x.times_power_of_two(degree.saturating_mul(e)),
+        match (self.exponent_or_zero(), degree) {
+            (0, _) => x,
+            // `2^e` is a normal number: one correctly rounded multiplication,
+            // the same bits as `scalbn` and fewer instructions.
+            (e, 1) => x * F::power_of_two(e),
+            (e, _) => x.times_power_of_two(degree.saturating_mul(e)),
         }
     }
 }

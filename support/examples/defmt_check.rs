@@ -102,6 +102,7 @@ fn check(decoded: &str) -> Result<(), String> {
         "estimator: RunningMoments {{ count: {}, mean: {}, ",
         estimate.samples, numbers[3]
     );
+    let end = format!(" frozen: false, scale: {:?} }} }}", mis.scale_exponent());
     let checks = [
         (
             state.starts_with(
@@ -111,7 +112,7 @@ fn check(decoded: &str) -> Result<(), String> {
         ),
         (state.contains(&format!("mixture: {alpha_text}, ")), "line 2's α"),
         (state.contains(&estimator), "line 2's estimate and count"),
-        (state.ends_with(" frozen: false } }"), "its end"),
+        (state.ends_with(&end), "its end: the frozen flag and the unit"),
         (
             state.matches('{').count() == state.matches('}').count(),
             "balanced braces",
