@@ -312,7 +312,7 @@ pub const MAX_ABS: f64 = <f64 as Float>::MAX_ABS;
 /// `F = f(x) / Σ_k p_k(x)` and `G = f(x) / p_i(x)` ([mathematics §2](crate::mathematics)).
 ///
 /// Both streams see the same samples, so they share one count.
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct TechniqueAccumulator<F: Float = f64> {
     count: F::Count,
     eq: Deviations<F>,

@@ -558,7 +558,7 @@ impl<const N: usize, F: Float> Checkpointed for Cumulative<N, F> {
     const FLOAT_BITS: u8 = F::BITS;
     fn store(&self) -> CumulativeStored<N, F> {
         CumulativeStored {
-            techniques: Array(self.techniques.clone().map(|t| t.store())),
+            techniques: Array(self.techniques.map(|t| t.store())),
         }
     }
     fn restore(s: CumulativeStored<N, F>) -> Result<Self, Error> {

@@ -221,10 +221,29 @@ impl<const N: usize, F: Float> ControlVariates<N, F> {
         }
     }
 
-    /// These co-moments, stored in a unit `2^shift` times another's, in the
-    /// other's ([`crate::scale`]): `Y`'s stream and the cross moments times
-    /// `2^shift`, the controls' moments (ratios of pdfs) unchanged.
-    pub(crate) fn rescaled(&self, shift: i32) -> Result<Self, Error> {
+    /// The co-moments of the same samples with `f` times `2^shift`: `Y`'s
+    /// stream and the cross moments times `2^shift`, the controls' moments
+    /// (ratios of pdfs) unchanged; exact unless a result is subnormal. What
+    /// [`crate::SampleAllocator::merge`] does to the other state's co-moments
+    /// when the two keep their statistics in different units
+    /// ([`crate::SampleAllocator::scale_exponent`]).
+    ///
+    /// ```
+    /// use misalloc::ControlVariates;
+    /// let (mut a, mut b) = (ControlVariates::<2>::new(), ControlVariates::<2>::new());
+    /// for (f, x) in [(1.0, 0.25), (2.0, 0.5), (0.5, 0.75)] {
+    ///     a.push(f, &[0.5, 0.5], &[1.0, 2.0 * x])?;
+    ///     b.push(f * 8.0, &[0.5, 0.5], &[1.0, 2.0 * x])?;
+    /// }
+    /// assert_eq!(a.rescaled(3)?, b);
+    /// # Ok::<(), misalloc::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Overflow`] where a rescaled value leaves the range the
+    /// co-moments keep; `self` is not changed.
+    pub fn rescaled(&self, shift: i32) -> Result<Self, Error> {
         if shift == 0 {
             return Ok(self.clone());
         }

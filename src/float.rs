@@ -204,9 +204,10 @@ pub(crate) mod sealed {
         /// bits (no call): the factor a [`crate::scale::Scale`] multiplies by.
         #[doc(hidden)]
         fn power_of_two(exponent: i32) -> Self;
-        /// `self · 2^exponent` for any `exponent`, rounded once
-        /// ([`libm::scalbn`], [`libm::scalbnf`]): exact unless the result
-        /// is subnormal, `±∞` past the range.
+        /// `self · 2^exponent` for any `exponent`, rounded once (the
+        /// method of musl's `scalbn`, in multiplications by normal powers of
+        /// two, without libm's generic code): exact unless the result is
+        /// subnormal, `±∞` past the range.
         #[doc(hidden)]
         fn times_power_of_two(self, exponent: i32) -> Self;
         /// Whether `0 ≤ self` and `count · self ≤ 1`: for `f64` as `self ≤ 1/count`
@@ -219,6 +220,34 @@ pub(crate) mod sealed {
 }
 
 use sealed::Real;
+
+/// `x · 2^n` by at most three multiplications by normal powers of two
+/// (`max` and `min` the type's normal exponent range, `digits` its
+/// significand's bits): while `n` is beyond the range, steps of `2^max` or of
+/// `2^(min + digits)`, which keep an intermediate normal so that only the last
+/// multiplication rounds (musl's `scalbn`). No call, no panic.
+fn times_power_of_two<F: Real>(x: F, n: i32, max: i32, min: i32, digits: i32) -> F {
+    let (mut y, mut n) = (x, n);
+    if n > max {
+        y = y * F::power_of_two(max);
+        n = n.saturating_sub(max);
+        if n > max {
+            y = y * F::power_of_two(max);
+            n = n.saturating_sub(max).min(max);
+        }
+    } else if n < min {
+        // `2^min · 2^digits` keeps the intermediate at least `digits` bits
+        // above the subnormal range: the final multiplication rounds once.
+        let step = min.saturating_add(digits);
+        y = y * F::power_of_two(step);
+        n = n.saturating_sub(step);
+        if n < min {
+            y = y * F::power_of_two(step);
+            n = n.saturating_sub(step).max(min);
+        }
+    }
+    y * F::power_of_two(n)
+}
 
 impl Real for f64 {
     type Count = u64;
@@ -297,7 +326,7 @@ impl Real for f64 {
     }
     #[inline]
     fn times_power_of_two(self, exponent: i32) -> Self {
-        libm::scalbn(self, exponent)
+        times_power_of_two(self, exponent, 1023, -1022, 53)
     }
     fn is_share_of(self, count: usize) -> bool {
         let n = count as f64;
@@ -381,7 +410,7 @@ impl Real for f32 {
     }
     #[inline]
     fn times_power_of_two(self, exponent: i32) -> Self {
-        libm::scalbnf(self, exponent)
+        times_power_of_two(self, exponent, 127, -126, 24)
     }
     fn is_share_of(self, count: usize) -> bool {
         if self == 0.0 {
@@ -414,6 +443,29 @@ impl Real for f32 {
 mod tests {
     use super::{Float, Real};
     use crate::selection::UniformBits;
+
+    #[test]
+    fn times_power_of_two_is_scalbn() {
+        let values = [1.0, -1.5, 3.0e-300, 1.0e300, f64::MIN_POSITIVE, 5e-324, 0.0, 0.7];
+        for x in values {
+            for n in [
+                -2200, -2100, -1100, -1075, -1074, -1060, -1023, -1022, -60, -1, 0, 1, 60, 1023, 1024, 2000, 2100,
+            ] {
+                assert_eq!(
+                    x.times_power_of_two(n).to_bits(),
+                    libm::scalbn(x, n).to_bits(),
+                    "{x:e} {n}"
+                );
+                let y = x as f32;
+                assert_eq!(
+                    y.times_power_of_two(n).to_bits(),
+                    libm::scalbnf(y, n).to_bits(),
+                    "{y:e} {n}"
+                );
+            }
+        }
+        assert!(f64::INFINITY.times_power_of_two(-3000).is_infinite());
+    }
 
     #[test]
     fn max_abs_is_the_documented_power_of_two() {

@@ -306,11 +306,18 @@ fn checked<F: Float>(mean: F, sum_sq_dev: F) -> Result<(F, F), Error> {
 /// assert_eq!(mis.memory().technique(0).map(|t| t.weight()), Some(0.5));
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Forgetting<const N: usize, F: Float = f64> {
     pub(crate) techniques: [DecayingAccumulator<F>; N],
     pub(crate) half_life: HalfLife,
     pub(crate) retention: F,
+}
+
+/// A copy of the arrays, not an element-wise clone (see [`crate::Cumulative`]'s).
+impl<const N: usize, F: Float> Clone for Forgetting<N, F> {
+    fn clone(&self) -> Self {
+        Forgetting { ..*self }
+    }
 }
 
 impl<const N: usize, F: Float> Forgetting<N, F> {

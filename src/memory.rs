@@ -79,9 +79,20 @@ pub(crate) mod sealed {
 /// assert_eq!(mis.memory().technique(1).map(|t| t.count()), Some(1));
 /// # Ok::<(), misalloc::Error>(())
 /// ```
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Cumulative<const N: usize, F: Float = f64> {
     pub(crate) techniques: [TechniqueAccumulator<F>; N],
+}
+
+/// A copy of the array, not an element-wise clone: the generic array clone
+/// goes through an iterator whose length assertion the optimiser does not
+/// always remove, and a panic path must not be linked.
+impl<const N: usize, F: Float> Clone for Cumulative<N, F> {
+    fn clone(&self) -> Self {
+        Cumulative {
+            techniques: self.techniques,
+        }
+    }
 }
 
 impl<const N: usize, F: Float> Cumulative<N, F> {
@@ -146,7 +157,7 @@ impl<const N: usize, F: Float> sealed::Remember<N, F> for Cumulative<N, F> {
     }
 
     fn merged(&self, other: &Self) -> Result<Self, Error> {
-        let mut techniques = self.techniques.clone();
+        let mut techniques = self.techniques;
         for (t, o) in techniques.iter_mut().zip(&other.techniques) {
             *t = t.merged(o)?;
         }
@@ -157,7 +168,7 @@ impl<const N: usize, F: Float> sealed::Remember<N, F> for Cumulative<N, F> {
         if shift == 0 {
             return Ok(self.clone());
         }
-        let mut techniques = self.techniques.clone();
+        let mut techniques = self.techniques;
         for t in &mut techniques {
             *t = t.rescaled(shift)?;
         }

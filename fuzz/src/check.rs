@@ -303,21 +303,42 @@ pub fn in_unit<F: FuzzFloat>(x: F, unit: i32) -> F {
     }
 }
 
-/// The contribution a state kept of one it `reported` in the user's units,
-/// in its unit `2^unit`: `reported · 2^−unit`, exact unless `reported` is
-/// subnormal, where the model's exact contribution (if it has one) is what
-/// the state kept.
-pub fn kept_contribution<F: FuzzFloat>(reported: F, unit: i32, model: &Contribution<F>) -> F {
-    match *model {
-        Contribution::Exact(Ok(x)) if unit != 0 && !reported.is_normal() => x,
+/// The contribution a state kept, in its unit `2^unit`, of one it `reported`
+/// in the user's units, checked against the model: the model's exact value
+/// where it has one (and `reported` is that times `2^unit`, rounded once);
+/// otherwise `reported · 2^−unit`, checked against the model where that is
+/// exact (`reported` normal: a subnormal one lost bits the model's tolerance
+/// does not cover).
+#[allow(clippy::too_many_arguments)]
+pub fn kept_contribution<const N: usize, F: FuzzFloat>(
+    reported: F,
+    unit: i32,
+    model: &Contribution<F>,
+    m: &Mixture<N, F>,
+    technique: usize,
+    f: F,
+    pdfs: &[F; N],
+    what: &str,
+) -> F {
+    let c = match *model {
+        Contribution::Exact(Ok(x)) if unit != 0 => x,
         _ => in_unit(reported, unit),
+    };
+    if unit == 0 || reported.is_normal() || matches!(model, Contribution::Exact(Ok(_))) {
+        model.assert_recorded(c, m, technique, f, pdfs, what);
+        assert_eq!(
+            reported_value(c, 1, unit).map(F::to_bits64),
+            Some(reported.to_bits64()),
+            "{what}: reported {reported:e} is not the kept {c:e} times 2^{unit}"
+        );
     }
+    c
 }
 
 /// `x · 2^(degree·unit)`, what the state reports of a value of degree
 /// `degree` it keeps in its unit: exact (computed in `f64`, rounded once to
 /// `F`) for the results within `2^±1022`, which are all the harness compares.
-pub fn reported<F: FuzzFloat>(x: F, degree: i32, unit: i32) -> Option<F> {
+pub fn reported_value<F: FuzzFloat>(x: F, degree: i32, unit: i32) -> Option<F> {
     let k = degree * unit;
     if unit == 0 {
         return Some(x);

@@ -372,9 +372,17 @@ pub fn record_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, technique: usize, f:
     match result {
         Ok(reported) => {
             assert!(!learning, "{}: recorded though its accumulator overflows", what());
-            let c = check::kept_contribution(reported, unit, &contribution);
-            if unit == 0 || reported.is_normal() {
-                contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
+            let c = check::kept_contribution(
+                reported,
+                unit,
+                &contribution,
+                before.mixture(),
+                technique,
+                f,
+                pdfs,
+                &what(),
+            );
+            if unit == 0 || reported.is_normal() || matches!(contribution, Contribution::Exact(Ok(_))) {
                 assert_eq!(
                     push.map(F::to_bits64),
                     Ok(c.to_bits64()),
@@ -404,7 +412,7 @@ pub fn record_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, technique: usize, f:
             let beyond = contribution
                 .candidates()
                 .iter()
-                .any(|&c| check::reported(c, 1, unit).is_none_or(|x| !x.is_finite()));
+                .any(|&c| check::reported_value(c, 1, unit).is_none_or(|x| !x.is_finite()));
             assert!(
                 learning || contribution.allows_overflow() || push.is_err() || beyond,
                 "{}: Overflow, but neither the accumulator, the contribution ({contribution:?}) nor the co-moments ({push:?}) overflow",
@@ -668,14 +676,28 @@ pub fn merge_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, other: &CvAllocator<F
     let result = s.merge(other);
     other_snap.assert_unchanged(other, "merge changed its argument");
     let before = snap.state();
+    // The other's statistics, in this state's unit (or this state takes the
+    // other's, having none yet).
+    let shift = match (before.scale_exponent(), other.scale_exponent()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0,
+    };
     let techniques_overflow = (0..N).any(|i| {
         let (a, b) = (
             before.technique(i).expect("in range"),
             other.technique(i).expect("in range"),
         );
-        a.merged(b).is_err()
+        b.rescaled(shift).and_then(|b| a.merged(&b)).is_err()
     });
-    let merged = before.estimator().merged(other.estimator());
+    let window_overflows = other
+        .adapter()
+        .window()
+        .iter()
+        .any(|&w| (w.to_f64() * 2f64.powi(2 * shift)).abs() > F::MAX.to_f64());
+    let merged = other
+        .estimator()
+        .rescaled(shift)
+        .and_then(|o| before.estimator().merged(&o));
     match result {
         Ok(()) => {
             assert!(!techniques_overflow, "merge succeeded though an accumulator overflows");
@@ -691,7 +713,7 @@ pub fn merge_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, other: &CvAllocator<F
         Err(e) => {
             assert_eq!(e, Error::Overflow, "merge");
             assert!(
-                techniques_overflow || merged.is_err(),
+                techniques_overflow || merged.is_err() || window_overflows,
                 "merge refused with Overflow, but everything combines"
             );
             snap.assert_unchanged(s, "merge error");

@@ -413,10 +413,16 @@ pub fn record_checked<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoment
     let contribution = Contribution::of(before.mixture(), f, pdfs);
     match result {
         Ok(reported) => {
-            let c = check::kept_contribution(reported, unit, &contribution);
-            if unit == 0 || reported.is_normal() {
-                contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
-            }
+            let c = check::kept_contribution(
+                reported,
+                unit,
+                &contribution,
+                before.mixture(),
+                technique,
+                f,
+                pdfs,
+                &what(),
+            );
             let mut estimator = before.estimator().clone();
             estimator.push(c).expect("an accepted contribution is pushed");
             assert_eq!(

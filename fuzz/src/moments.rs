@@ -149,7 +149,7 @@ pub fn run<F: FuzzFloat>(input: &MomentsInput<F>) {
             );
         }
         for t in [&mut acc, &mut acc_parts[p]] {
-            let before = t.clone();
+            let before = *t;
             match t.pushed(x, y) {
                 Ok(next) => {
                     assert_eq!(next.count(), before.count() + 1);

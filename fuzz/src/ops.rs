@@ -473,7 +473,7 @@ impl<const N: usize, F: FuzzFloat> Tracked<N, F> {
         let shadow = &self.one_sample;
         let unit = self.mis.scale_exponent().unwrap_or(0);
         // The shadow is in the state's unit; the estimate in the user's.
-        let reported = |x: F| check::reported(x, 1, unit).map(F::to_bits64);
+        let reported = |x: F| check::reported_value(x, 1, unit).map(F::to_bits64);
         match self.mis.estimate() {
             None => assert_eq!(shadow.count(), 0, "no estimate after {} contributions", shadow.count()),
             Some(e) => {
@@ -756,14 +756,16 @@ pub fn record_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, techn
             assert_eq!(s.mis.scale_exponent().unwrap_or(0), unit, "{}: unit", what());
             // The contribution in the state's unit: exact unless what it
             // reported is subnormal.
-            let c = check::kept_contribution(reported, unit, &contribution);
-            if unit == 0 || reported.is_normal() {
-                contribution.assert_recorded(c, before.mixture(), technique, f, pdfs, &what());
-                assert_eq!(
-                    check::reported(c, 1, unit).map(F::to_bits64),
-                    Some(reported.to_bits64())
-                );
-            }
+            let c = check::kept_contribution(
+                reported,
+                unit,
+                &contribution,
+                before.mixture(),
+                technique,
+                f,
+                pdfs,
+                &what(),
+            );
             assert_eq!(learned, Ok(()), "record succeeded but learn failed");
             for i in 0..N {
                 assert!(
@@ -800,7 +802,7 @@ pub fn record_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, techn
             let beyond = contribution
                 .candidates()
                 .iter()
-                .any(|&c| check::reported(c, 1, unit).is_none_or(|x| !x.is_finite()));
+                .any(|&c| check::reported_value(c, 1, unit).is_none_or(|x| !x.is_finite()));
             assert!(
                 learning_overflows || contribution.allows_overflow() || stream_full || beyond,
                 "{}: Overflow, but neither the accumulator, the contribution ({contribution:?}) nor the one-sample stream ({:?}) overflows",

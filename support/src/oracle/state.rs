@@ -202,7 +202,9 @@ pub fn allocator_with<const N: usize, F: OracleFloat, E: Estimator<N, F>>(s: &Sa
     }
     assert!(s.technique(N).is_none());
     assert!(s.moments(N).is_none());
-    if let Some(e) = reported_estimate(s) {
+    // The counts and the finiteness of the error in the state's unit (in
+    // the user's, an error beyond the float range is `+∞`).
+    if let (Some(_), Some(e)) = (reported_estimate(s), s.estimator().estimate()) {
         assert!(e.samples <= F::MAX_COUNT, "{} one-sample contributions", e.samples);
         if e.samples >= 2 {
             assert!(
