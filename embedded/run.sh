@@ -22,7 +22,7 @@ RAM_BUDGET_F32_N3_CV="${RAM_BUDGET_F32_N3_CV:-192}"
 # Code: the 8 KiB budget is for the f32 one-sample hot path (below); the whole
 # API (with the control-variate and precision-weighted estimators and the
 # forgetting memory) is over
-# 8 KiB, so its limits are regression limits, set about 6 % above its
+# 8 KiB, so its limits are regression limits, set a few per cent above its
 # measured size (current figures in EMBEDDED.md).
 CODE_BUDGET_F32="${CODE_BUDGET_F32:-49152}"
 CODE_BUDGET_F64="${CODE_BUDGET_F64:-61440}"
