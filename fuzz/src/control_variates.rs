@@ -638,7 +638,9 @@ pub fn update_checked<F: FuzzFloat>(s: &mut CvAllocator<F>) {
         snap.assert_unchanged(s, "warming-up update");
         return;
     }
-    let moments: [TechniqueMoments<F>; N] = core::array::from_fn(|i| before.moments(i).expect("warm"));
+    // The moments the rule reads: those the state keeps, in its unit.
+    let moments: [TechniqueMoments<F>; N] =
+        core::array::from_fn(|i| before.technique(i).and_then(|t| t.moments()).expect("warm"));
     match config.strategy() {
         misalloc::Strategy::Optimal | misalloc::Strategy::KleissPittau => match result {
             Update::Updated => {
