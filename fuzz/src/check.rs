@@ -308,7 +308,7 @@ pub fn in_unit<F: FuzzFloat>(x: F, unit: i32) -> F {
 /// where it has one (and `reported` is that times `2^unit`, rounded once);
 /// otherwise `reported · 2^−unit`, checked against the model where that is
 /// exact (`reported` normal: a subnormal one lost bits the model's tolerance
-/// does not cover).
+/// does not cover). With whether the value returned is exact, and so checked.
 #[allow(clippy::too_many_arguments)]
 pub fn kept_contribution<const N: usize, F: FuzzFloat>(
     reported: F,
@@ -319,12 +319,13 @@ pub fn kept_contribution<const N: usize, F: FuzzFloat>(
     f: F,
     pdfs: &[F; N],
     what: &str,
-) -> F {
+) -> (F, bool) {
     let c = match *model {
         Contribution::Exact(Ok(x)) if unit != 0 => x,
         _ => in_unit(reported, unit),
     };
-    if unit == 0 || reported.is_normal() || matches!(model, Contribution::Exact(Ok(_))) {
+    let exact = unit == 0 || reported.is_normal() || matches!(model, Contribution::Exact(Ok(_)));
+    if exact {
         model.assert_recorded(c, m, technique, f, pdfs, what);
         assert_eq!(
             reported_value(c, 1, unit).map(F::to_bits64),
@@ -332,7 +333,7 @@ pub fn kept_contribution<const N: usize, F: FuzzFloat>(
             "{what}: reported {reported:e} is not the kept {c:e} times 2^{unit}"
         );
     }
-    c
+    (c, exact)
 }
 
 /// `x · 2^(degree·unit)`, what the state reports of a value of degree

@@ -372,7 +372,7 @@ pub fn record_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, technique: usize, f:
     match result {
         Ok(reported) => {
             assert!(!learning, "{}: recorded though its accumulator overflows", what());
-            let c = check::kept_contribution(
+            let (c, exact) = check::kept_contribution(
                 reported,
                 unit,
                 &contribution,
@@ -382,7 +382,7 @@ pub fn record_checked<F: FuzzFloat>(s: &mut CvAllocator<F>, technique: usize, f:
                 pdfs,
                 &what(),
             );
-            if unit == 0 || reported.is_normal() || matches!(contribution, Contribution::Exact(Ok(_))) {
+            if exact {
                 assert_eq!(
                     push.map(F::to_bits64),
                     Ok(c.to_bits64()),

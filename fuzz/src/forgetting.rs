@@ -413,7 +413,7 @@ pub fn record_checked<const N: usize, F: FuzzFloat, M: Memory<N, F> + KeptMoment
     let contribution = Contribution::of(before.mixture(), f, pdfs);
     match result {
         Ok(reported) => {
-            let c = check::kept_contribution(
+            let (c, _) = check::kept_contribution(
                 reported,
                 unit,
                 &contribution,

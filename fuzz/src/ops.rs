@@ -754,9 +754,8 @@ pub fn record_checked<const N: usize, F: FuzzFloat>(s: &mut Tracked<N, F>, techn
                 what()
             );
             assert_eq!(s.mis.scale_exponent().unwrap_or(0), unit, "{}: unit", what());
-            // The contribution in the state's unit: exact unless what it
-            // reported is subnormal.
-            let c = check::kept_contribution(
+            // The contribution in the state's unit, checked against the model.
+            let (c, _) = check::kept_contribution(
                 reported,
                 unit,
                 &contribution,
