@@ -58,9 +58,9 @@ pub struct ControlVariateFit<const N: usize, F = f64> {
 /// but never below the rounding of the value, `ε √n (|ȳ| + Σ_k |β_k| (1 +
 /// |z̄_k|))` (3.5 standard deviations of the rounding of the running means
 /// under the model of independent rounding errors; a heuristic, which a
-/// worst case of same-signed roundings exceeds). Without the floor an `f` in
-/// the span of the pdfs, whose residual vanishes, reported a standard error
-/// of 0 beside a value a few ulps off.
+/// worst case of same-signed roundings exceeds). The floor is what an `f` in
+/// the span of the pdfs gets, whose residual vanishes: its least-squares
+/// error is 0 beside a value a few ulps off.
 ///
 /// **Collinearity.** At a fixed mixture the `Z_k` are exactly collinear
 /// (`Σ α_k Z_k = 0`), so `S_ZZ` is singular and `β` is unique only up to a
